@@ -1,0 +1,55 @@
+"""The ``cdadt`` command line: one module per subcommand, each adding its own parser.
+
+Errors reach the user as one line on stderr (``cdadt: error: ...``); ``--debug`` shows the
+traceback instead. Subcommands import their heavy dependencies only when they run, so
+``cdadt --version`` stays instant.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from cdadt import __version__
+from cdadt.cli import models_command
+
+SUBCOMMANDS = (models_command,)
+"""Each module provides ``add_parser(subparsers)`` and sets ``func(args) -> int`` on its parser."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Return the argument parser for ``cdadt`` and every subcommand."""
+    parser = argparse.ArgumentParser(
+        prog="cdadt",
+        description="Aerodynamic loads models with exact derivatives, flown in OpenConcept missions.",
+    )
+    parser.add_argument("--version", action="version", version=f"cdadt {__version__}")
+    parser.add_argument("--debug", action="store_true", help="show full tracebacks on errors")
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for module in SUBCOMMANDS:
+        module.add_parser(subparsers)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``cdadt`` with ``argv`` and return the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help(sys.stderr)
+        return 2
+    try:
+        return int(args.func(args))
+    except KeyboardInterrupt:
+        print("cdadt: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:
+        if args.debug:
+            raise
+        print(f"cdadt: error: {exc}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,196 @@
+"""The slot a loads model plugs into: a flight condition and a wing in, coefficients out.
+
+A model never talks to OpenConcept. It receives a :class:`FlightCondition` and a
+:class:`~cdadt.models.planform.Planform` and returns
+:class:`~cdadt.models.coefficients.AeroCoefficients` plus the analytic derivatives of its drag
+coefficient; :mod:`cdadt.adapter` installs it in the mission.
+"""
+
+from __future__ import annotations
+
+import abc
+from typing import Any, ClassVar
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from cdadt.models.coefficients import AeroCoefficients
+from cdadt.models.errors import LoadsError
+from cdadt.models.planform import Planform
+from cdadt.models.validation import broadcast_lengths, finite_vector
+
+__all__ = ["AerodynamicLoads", "FlightCondition", "LoadsError"]
+
+
+class FlightCondition:
+    """Where the aircraft is and what lift it produces, at one or many mission points.
+
+    Parameters
+    ----------
+    CL : array_like
+        Lift coefficient the trajectory asks for.
+    mach : array_like
+        Flight Mach number, not negative.
+    altitude : array_like, optional
+        Geometric altitude in metres. Default 0.
+    dynamic_pressure : array_like, optional
+        Dynamic pressure in pascals, not negative. Default 0.
+
+    Raises
+    ------
+    ValueError
+        If the quantities have different numbers of points (length 1 broadcasts), or a value is
+        not finite, or the Mach number or dynamic pressure is negative.
+
+    Examples
+    --------
+    >>> condition = FlightCondition(CL=[0.3, 0.5, 0.7], mach=0.78)
+    >>> len(condition), condition.mach
+    (3, array([0.78, 0.78, 0.78]))
+    """
+
+    NAMES: ClassVar[tuple[str, ...]] = ("CL", "mach", "altitude", "dynamic_pressure")
+
+    __slots__ = ("_values",)
+
+    def __init__(
+        self,
+        CL: ArrayLike,
+        mach: ArrayLike,
+        altitude: ArrayLike = 0.0,
+        dynamic_pressure: ArrayLike = 0.0,
+    ) -> None:
+        given = dict(zip(self.NAMES, (CL, mach, altitude, dynamic_pressure), strict=True))
+        arrays = {name: finite_vector(name, value) for name, value in given.items()}
+        for name in ("mach", "dynamic_pressure"):
+            if (arrays[name] < 0.0).any():
+                raise ValueError(f"{name} must not be negative, got {arrays[name].min()!r}")
+        self._values = broadcast_lengths("FlightCondition", arrays)
+        for array in self._values.values():
+            array.flags.writeable = False
+
+    def __len__(self) -> int:
+        return len(self._values["CL"])
+
+    def __repr__(self) -> str:
+        shown = ", ".join(f"{name}={self._values[name]!r}" for name in self.NAMES)
+        return f"FlightCondition({shown})"
+
+    def __getitem__(self, index: int | slice) -> FlightCondition:
+        """Return the condition at one point (or a slice of points)."""
+        return FlightCondition(**{name: np.atleast_1d(self._values[name][index]) for name in self.NAMES})
+
+    def replace(self, **changes: ArrayLike) -> FlightCondition:
+        """Return a copy with some quantities changed, e.g. ``condition.replace(mach=0.5)``."""
+        unknown = set(changes) - set(self.NAMES)
+        if unknown:
+            raise TypeError(f"FlightCondition has no quantity {sorted(unknown)}; it has {self.NAMES}")
+        return FlightCondition(**{**self._values, **changes})
+
+    @property
+    def CL(self) -> np.ndarray:
+        """Lift coefficient the trajectory asks the aircraft to produce."""
+        return self._values["CL"]
+
+    @property
+    def mach(self) -> np.ndarray:
+        """Flight Mach number."""
+        return self._values["mach"]
+
+    @property
+    def altitude(self) -> np.ndarray:
+        """Geometric altitude, metres."""
+        return self._values["altitude"]
+
+    @property
+    def dynamic_pressure(self) -> np.ndarray:
+        """Dynamic pressure, pascals."""
+        return self._values["dynamic_pressure"]
+
+
+class AerodynamicLoads(abc.ABC):
+    """A model that produces aerodynamic loads for a flight condition and a planform.
+
+    Subclasses set :attr:`model_name` and implement :meth:`build`, :meth:`coefficients` and
+    :meth:`drag_gradients`; they narrow :attr:`DRAG_DEPENDS_ON` to what their drag really
+    depends on, which is the sparsity the adapter declares. :meth:`drag` is final: a subclass
+    that overrides it is refused when the class is created, because it could report a drag
+    inconsistent with its own drag coefficient.
+
+    Attributes
+    ----------
+    model_name : str
+        Short identifier (a Python identifier) by which the model is found and reported.
+    """
+
+    model_name: ClassVar[str]
+
+    GRADIENT_NAMES: ClassVar[tuple[str, ...]] = ("CL", "CD0", "e", "area", "AR", "sweep", "taper")
+    """The names :meth:`drag_gradients` must always answer for (zero where nothing depends)."""
+
+    OPTIONAL_GRADIENT_NAMES: ClassVar[tuple[str, ...]] = ("mach", "altitude")
+    """Flight-condition names a model may add to :attr:`DRAG_DEPENDS_ON`.
+
+    A model whose drag coefficient moves with Mach number (compressibility) or altitude
+    (Reynolds number) declares it, and then returns that derivative from :meth:`drag_gradients`.
+    """
+
+    DRAG_DEPENDS_ON: ClassVar[tuple[str, ...]] = GRADIENT_NAMES
+    """Which gradient names the drag coefficient can depend on. Default: all seven."""
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if "drag" in cls.__dict__:
+            raise TypeError(
+                f"{cls.__qualname__} overrides AerodynamicLoads.drag; drag is CD*q*S from "
+                "coefficients() and may not be replaced"
+            )
+
+    @classmethod
+    @abc.abstractmethod
+    def build(
+        cls,
+        *,
+        planform: Planform,
+        span_efficiency: float,
+        zero_lift_drag: object,
+        workspace: object = None,
+    ) -> AerodynamicLoads:
+        """Construct the model from the analysis's current values; called on every evaluation.
+
+        Parameters
+        ----------
+        planform : Planform
+            The wing as it currently stands.
+        span_efficiency : float
+            Oswald efficiency from the case (a lattice computes its own and ignores it).
+        zero_lift_drag : object
+            CD0, one value or one per flight point.
+        workspace : object, optional
+            The caller-owned store from :meth:`new_workspace`, handed back unchanged on every
+            call; ``None`` means no store is offered.
+        """
+
+    @classmethod
+    def new_workspace(cls) -> object | None:
+        """Return a fresh store for results that are expensive to recompute, or ``None``.
+
+        The caller creates one per study and passes it to every :meth:`build`.
+        """
+        return None
+
+    @abc.abstractmethod
+    def coefficients(self, condition: FlightCondition, planform: Planform) -> AeroCoefficients:
+        """Return the six coefficients at every point of ``condition``."""
+
+    @abc.abstractmethod
+    def drag_gradients(self, condition: FlightCondition, planform: Planform) -> dict[str, np.ndarray]:
+        """Return the analytic derivatives of CD, one array of CL's shape per name.
+
+        Keys: every :attr:`GRADIENT_NAMES` entry, plus each optional name the model declares in
+        :attr:`DRAG_DEPENDS_ON`. ``area`` is per square metre and ``sweep`` per degree.
+        """
+
+    def drag(self, condition: FlightCondition, planform: Planform) -> np.ndarray:
+        """Return the drag force in newtons: CD times dynamic pressure times reference area."""
+        return self.coefficients(condition, planform).CD * condition.dynamic_pressure * planform.area

@@ -1,0 +1,60 @@
+"""Argument validation for models and value classes: one clear message naming each bad number.
+
+Public so that model authors raise the same messages the framework does, e.g.
+``positive_float("span_efficiency", e, LoadsError)``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+
+def finite_float(name: str, value: Any, error: type[Exception] = ValueError) -> float:
+    """Return ``value`` as a float, refusing anything that is not one finite number."""
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise error(f"{name} must be a finite number, got {value!r}") from None
+    if array.size != 1:
+        raise error(f"{name} must be a single number, got {array.size} values")
+    number = float(array.reshape(()))
+    if not math.isfinite(number):
+        raise error(f"{name} must be finite, got {number!r}")
+    return number
+
+
+def positive_float(name: str, value: Any, error: type[Exception] = ValueError) -> float:
+    """Return ``value`` as a float, refusing zero, negative and non-finite values."""
+    number = finite_float(name, value, error)
+    if number <= 0.0:
+        raise error(f"{name} must be positive, got {number!r}")
+    return number
+
+
+def finite_vector(name: str, value: Any, error: type[Exception] = ValueError) -> np.ndarray:
+    """Return ``value`` as a 1-D float array with every entry finite."""
+    try:
+        array = np.atleast_1d(np.asarray(value, dtype=float))
+    except (TypeError, ValueError):
+        raise error(f"{name} must be numeric, got {value!r}") from None
+    if array.ndim != 1:
+        raise error(f"{name} must be a scalar or a 1-D sequence, got shape {array.shape}")
+    bad = ~np.isfinite(array)
+    if bad.any():
+        index = int(np.flatnonzero(bad)[0])
+        raise error(f"{name} must be finite, got {array[index]!r} at index {index}")
+    return array
+
+
+def broadcast_lengths(owner: str, arrays: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Broadcast length-1 entries to the common length; raise ValueError on a real mismatch."""
+    lengths = {name: len(array) for name, array in arrays.items()}
+    longer = {n for n in lengths.values() if n != 1}
+    if len(longer) > 1:
+        listed = ", ".join(f"{name}={n}" for name, n in lengths.items())
+        raise ValueError(f"{owner} components must have one common length (or length 1), got {listed}")
+    n = longer.pop() if longer else 1
+    return {name: np.broadcast_to(array, (n,)).copy() for name, array in arrays.items()}
