@@ -9,6 +9,8 @@ coefficient; :mod:`cdadt.adapter` installs it in the mission.
 from __future__ import annotations
 
 import abc
+from collections.abc import Mapping
+from types import MappingProxyType
 from typing import Any, ClassVar
 
 import numpy as np
@@ -138,6 +140,15 @@ class AerodynamicLoads(abc.ABC):
     DRAG_DEPENDS_ON: ClassVar[tuple[str, ...]] = GRADIENT_NAMES
     """Which gradient names the drag coefficient can depend on. Default: all seven."""
 
+    OPTIONS: ClassVar[Mapping[str, Any]] = MappingProxyType({})
+    """The model's settings and their defaults (e.g. lattice panel counts). Default: none.
+
+    A case file or ``--set model.NAME=VALUE`` changes them through :meth:`configured`.
+    """
+
+    options: ClassVar[Mapping[str, Any]] = MappingProxyType({})
+    """The settings in force for this class: :attr:`OPTIONS` unless :meth:`configured` changed them."""
+
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
         if "drag" in cls.__dict__:
@@ -145,6 +156,45 @@ class AerodynamicLoads(abc.ABC):
                 f"{cls.__qualname__} overrides AerodynamicLoads.drag; drag is CD*q*S from "
                 "coefficients() and may not be replaced"
             )
+        if "OPTIONS" in cls.__dict__ and "options" not in cls.__dict__:
+            cls.options = MappingProxyType(dict(cls.OPTIONS))
+
+    @classmethod
+    def configured(cls, **changes: Any) -> type[AerodynamicLoads]:
+        """Return a subclass of this model with some :attr:`OPTIONS` changed.
+
+        Each value must have its default's type (an int where the default is an int, a float or
+        int where it is a float, a sequence of numbers where it is a tuple);
+        :meth:`check_options` then applies the model's own rules.
+
+        Raises
+        ------
+        LoadsError
+            For an unknown option name (the message lists the known ones) or a bad value.
+
+        Examples
+        --------
+        >>> class Demo(AerodynamicLoads):
+        ...     model_name = "demo"
+        ...     OPTIONS = {"panels": 8}
+        >>> Demo.configured(panels=12).options["panels"]
+        12
+        """
+        unknown = sorted(set(changes) - set(cls.OPTIONS))
+        if unknown:
+            known = ", ".join(sorted(cls.OPTIONS)) or "none"
+            raise LoadsError(f"{cls.model_name} has no option {unknown[0]!r}; its options are: {known}")
+        merged = dict(cls.options)
+        for name, value in changes.items():
+            merged[name] = _coerce_option(cls.model_name, name, value, cls.OPTIONS[name])
+        cls.check_options(merged)
+        if not changes:
+            return cls
+        return type(cls.__name__, (cls,), {"options": MappingProxyType(merged), "__module__": cls.__module__})
+
+    @classmethod  # noqa: B027 (an optional hook: no rules unless a model adds some)
+    def check_options(cls, options: Mapping[str, Any]) -> None:
+        """Raise :class:`LoadsError` if ``options`` break a model-specific rule. Default: no rules."""
 
     @classmethod
     @abc.abstractmethod
@@ -194,3 +244,32 @@ class AerodynamicLoads(abc.ABC):
     def drag(self, condition: FlightCondition, planform: Planform) -> np.ndarray:
         """Return the drag force in newtons: CD times dynamic pressure times reference area."""
         return self.coefficients(condition, planform).CD * condition.dynamic_pressure * planform.area
+
+
+def _coerce_option(model: str, name: str, value: Any, default: Any) -> Any:
+    """Return ``value`` converted to the type of the option's default, or raise LoadsError."""
+    where = f"option {name!r} of {model}"
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise LoadsError(f"{where} must be true or false, got {value!r}")
+        return value
+    if isinstance(default, int):
+        if isinstance(value, bool) or not isinstance(value, int | np.integer):
+            raise LoadsError(f"{where} must be an integer, got {value!r}")
+        return int(value)
+    if isinstance(default, float):
+        if isinstance(value, bool) or not isinstance(value, int | float | np.number):
+            raise LoadsError(f"{where} must be a number, got {value!r}")
+        return float(value)
+    if isinstance(default, tuple):
+        if isinstance(value, str | bytes) or not isinstance(value, tuple | list | np.ndarray):
+            raise LoadsError(f"{where} must be a list of numbers, got {value!r}")
+        try:
+            return tuple(float(v) for v in value)
+        except (TypeError, ValueError):
+            raise LoadsError(f"{where} must be a list of numbers, got {value!r}") from None
+    if isinstance(default, str):
+        if not isinstance(value, str):
+            raise LoadsError(f"{where} must be a string, got {value!r}")
+        return value
+    return value
