@@ -30,7 +30,9 @@ import threading
 import warnings
 import weakref
 from collections import OrderedDict
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -290,7 +292,7 @@ class Polar:
     Cm: np.ndarray
     nchord: int
     nspan: int
-    partials: dict[str, dict[str, Any]] | None = None
+    partials: Mapping[str, Mapping[str, Any]] | None = None
 
     def drag(self, cl: Any) -> np.ndarray:
         """Induced drag coefficient at lift coefficient(s) ``cl``."""
@@ -349,8 +351,8 @@ def _polar_partials(
     return np.vstack([d_cdmin, d_k, d_clmin, dm[0], dm[1]])
 
 
-def _split_partials(jac: np.ndarray) -> dict[str, dict[str, Any]]:
-    out: dict[str, dict[str, Any]] = {}
+def _split_partials(jac: np.ndarray) -> Mapping[str, Mapping[str, Any]]:
+    out: dict[str, Mapping[str, Any]] = {}
     for row, name in zip(jac, OUTPUT_NAMES, strict=True):
         entry: dict[str, Any] = {}
         start = 0
@@ -362,8 +364,8 @@ def _split_partials(jac: np.ndarray) -> dict[str, dict[str, Any]]:
             else:
                 seg.setflags(write=False)
                 entry[inp] = seg
-        out[name] = entry
-    return out
+        out[name] = MappingProxyType(entry)  # cached polars are shared: keep them intact
+    return MappingProxyType(out)
 
 
 # --------------------------------------------------------------------------- engine
@@ -661,12 +663,15 @@ class LatticeEngine:
         }
         link_existed = os.path.lexists(_LIBS_LINK)
         try:
-            solver = self._solver_cls(input_dict=config)
-        except ImportError:
-            # Another process removed the shared libgfortran link between MExt's check
-            # and its dlopen; MExt recreates it on a second attempt.
-            link_existed = os.path.lexists(_LIBS_LINK)
-            solver = self._solver_cls(input_dict=config)
+            try:
+                solver = self._solver_cls(input_dict=config)
+            except ImportError:
+                # Another process removed the shared libgfortran link between MExt's
+                # check and its dlopen; MExt recreates it on a second attempt.
+                link_existed = os.path.lexists(_LIBS_LINK)
+                solver = self._solver_cls(input_dict=config)
+        except (ImportError, OSError, ValueError, TypeError, KeyError) as exc:
+            raise LatticeError(f"could not build the optvl solver: {exc}") from exc
         # A new library copy may have brought its own libgfortran: refresh the flushers.
         self._capture.flushers = gfortran_flushers()
         if not link_existed and os.path.islink(_LIBS_LINK):
