@@ -1,0 +1,77 @@
+"""Sizing cases: TOML files naming the aircraft, the mission and the loads model to fly.
+
+Standard library only (``tomllib``), so a case can be read and validated without OpenMDAO.
+The default case, ``b738.toml``, ships inside this package: OpenConcept's B738 sizing example
+flown with the ``parabolic_polar`` model.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from pathlib import Path
+
+from cdadt.cases.case import (
+    PHASES,
+    Case,
+    CaseError,
+    MissionProfile,
+    ModelChoice,
+    PhaseProfile,
+    Quantity,
+    SolverSettings,
+    default_case_path,
+    parse_case,
+    read_case_table,
+)
+from cdadt.cases.inputs import AIRCRAFT_INPUTS
+from cdadt.cases.settings import apply_setting, apply_settings, parse_setting
+
+__all__ = [
+    "AIRCRAFT_INPUTS",
+    "PHASES",
+    "Case",
+    "CaseError",
+    "MissionProfile",
+    "ModelChoice",
+    "PhaseProfile",
+    "Quantity",
+    "SolverSettings",
+    "apply_setting",
+    "apply_settings",
+    "default_case_path",
+    "load_case",
+    "parse_case",
+    "parse_setting",
+    "read_case_table",
+]
+
+
+def load_case(path: str | Path | None = None, *, model: str | None = None, settings: Iterable[str] = ()) -> Case:
+    """Read, adjust and validate a case file.
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        The TOML file. Default: the shipped ``b738.toml``.
+    model : str, optional
+        A ``model_name`` replacing the case's ``model.name``.
+    settings : iterable of str
+        ``KEY=VALUE`` changes (see :func:`apply_setting`), applied after ``model``.
+
+    Raises
+    ------
+    CaseError
+        Naming the file and the first bad key.
+    """
+    source = str(default_case_path() if path is None else path)
+    table = read_case_table(path)
+    if model is not None:
+        table.setdefault("model", {})
+        if not isinstance(table["model"], dict):
+            raise CaseError(f"{source}: model must be a table, got {table['model']!r}")
+        table["model"]["name"] = model
+    try:
+        apply_settings(table, settings)
+    except CaseError as exc:
+        raise CaseError(f"{source}: {exc}") from None
+    return parse_case(table, source)
