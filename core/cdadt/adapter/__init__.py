@@ -1,0 +1,25 @@
+"""The bridge to OpenMDAO and OpenConcept: any loads model, flown in the full sizing mission.
+
+The only part of cdadt that imports OpenMDAO or OpenConcept.
+
+- :class:`AerodynamicLoadsComp`: a loads model as an OpenMDAO component with analytic partials.
+- :class:`JetTransportAircraft`: OpenConcept's B738 sizing aircraft with that component's drag.
+- :class:`SizingMissionAnalysis`: the full mission with reserve, closed on MTOW.
+- :class:`Study` / :func:`run_study`: a case flown to a :class:`StudyResult`.
+"""
+
+from cdadt.adapter.aircraft import JetTransportAircraft, aircraft_factory
+from cdadt.adapter.analysis import SizingMissionAnalysis
+from cdadt.adapter.component import AerodynamicLoadsComp
+from cdadt.adapter.study import StageReport, Study, StudyResult, run_study
+
+__all__ = [
+    "AerodynamicLoadsComp",
+    "JetTransportAircraft",
+    "SizingMissionAnalysis",
+    "StageReport",
+    "Study",
+    "StudyResult",
+    "aircraft_factory",
+    "run_study",
+]

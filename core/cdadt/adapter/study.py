@@ -1,0 +1,278 @@
+"""A study: one case, one loads model, one workspace, flown to a converged sizing result.
+
+:class:`Study` validates everything a case asks for before anything is built (the model by name
+and its options, the units of every aircraft value), then sets up
+:class:`~cdadt.adapter.analysis.SizingMissionAnalysis` with one workspace from the model's
+``new_workspace()`` and flies the staged start to the case's mission. :func:`run_study` is the
+one-call form.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+import openmdao.api as om
+from openmdao.utils.units import is_compatible, valid_units
+
+from cdadt.adapter.analysis import (
+    BLOCK_FUEL,
+    MTOW,
+    OEW,
+    TOFL,
+    TOTAL_FUEL,
+    SizingMissionAnalysis,
+    convergence_stages,
+    set_stage,
+    set_takeoff_guesses,
+)
+from cdadt.cases import AIRCRAFT_INPUTS, PHASES, Case, CaseError, ModelChoice, load_case
+from cdadt.models import AerodynamicLoads, LoadsError
+from cdadt.plugins import PluginError, get_model
+
+__all__ = ["StageReport", "Study", "StudyResult", "resolve_model", "run_study"]
+
+Progress = Callable[[str], None]
+
+
+@dataclass(frozen=True)
+class StageReport:
+    """How one solve of the staged start went."""
+
+    description: str
+    converged: bool
+    wall_time_s: float
+    message: str | None = None
+
+
+@dataclass(frozen=True)
+class StudyResult:
+    """The sizing result of a study.
+
+    Attributes
+    ----------
+    model : str
+        The ``model_name`` flown.
+    mtow_kg, oew_kg : float
+        Maximum takeoff and operating empty weight.
+    block_fuel_kg : float
+        Fuel from brake release to the end of the descent.
+    total_fuel_kg : float
+        Fuel including reserves and loiter (what the MTOW closure carries).
+    tofl_m : float
+        Balanced field length.
+    converged : bool
+        Whether the final solve converged.
+    wall_time_s : float
+        Setup and all solves.
+    message : str or None
+        Why it did not converge, if it did not.
+    stages : tuple of StageReport
+        One per solve.
+    profile : Mapping[str, Mapping[str, numpy.ndarray]]
+        Per flight phase: ``range_nmi``, ``altitude_ft``, ``mach``, ``CL`` and ``drag_N``.
+    """
+
+    model: str
+    mtow_kg: float
+    oew_kg: float
+    block_fuel_kg: float
+    total_fuel_kg: float
+    tofl_m: float
+    converged: bool
+    wall_time_s: float
+    message: str | None = None
+    stages: tuple[StageReport, ...] = ()
+    profile: Mapping[str, Mapping[str, np.ndarray]] = field(default_factory=dict, repr=False)
+
+    SUMMARY_KEYS = (
+        "model",
+        "mtow_kg",
+        "oew_kg",
+        "block_fuel_kg",
+        "total_fuel_kg",
+        "tofl_m",
+        "converged",
+        "wall_time_s",
+    )
+
+    def as_dict(self) -> dict[str, Any]:
+        """Return the summary ``cdadt run --json`` prints: exactly :attr:`SUMMARY_KEYS`."""
+        return {key: getattr(self, key) for key in self.SUMMARY_KEYS}
+
+
+def resolve_model(choice: ModelChoice, source: str = "<case>") -> type[AerodynamicLoads]:
+    """Return the installed model ``choice`` names, configured with its options.
+
+    Raises
+    ------
+    CaseError
+        Naming ``model.name`` when no such model is installed (listing those that are), or
+        the option the model refuses.
+    """
+    try:
+        model = get_model(choice.name)
+    except PluginError as exc:
+        raise CaseError(f"{source}: model.name: {exc}") from None
+    try:
+        return model.configured(**choice.options)
+    except LoadsError as exc:
+        raise CaseError(f"{source}: model: {exc}") from None
+
+
+def check_units(case: Case) -> None:
+    """Raise :class:`CaseError` naming the first aircraft value whose units cannot be used."""
+    for section, quantities in (("aircraft", case.aircraft), ("overrides", case.overrides)):
+        for name, quantity in quantities.items():
+            key = f"{case.source}: {section}.{name}"
+            expected = AIRCRAFT_INPUTS[name]
+            if expected is None:
+                if quantity.units is not None:
+                    raise CaseError(f"{key} is dimensionless and takes no units, got {quantity.units!r}")
+            elif not valid_units(quantity.units):
+                raise CaseError(f"{key}: {quantity.units!r} is not a unit OpenMDAO knows")
+            elif not is_compatible(quantity.units, expected):
+                raise CaseError(f"{key}: {quantity.units!r} cannot be converted to {expected!r}")
+
+
+class Study:
+    """One case flown with one loads model.
+
+    Parameters
+    ----------
+    case : Case, optional
+        Default: the shipped B738 case.
+    progress : callable, optional
+        Called with one line of text as each stage starts and ends.
+    iprint : int, optional
+        The Newton solver's ``iprint``. Default -1 (silent; ``progress`` reports the stages).
+
+    Raises
+    ------
+    CaseError
+        From the constructor, before anything is built: unknown model, bad model option, units
+        that do not fit.
+
+    Attributes
+    ----------
+    model : type[AerodynamicLoads]
+        The configured model class.
+    problem : openmdao.api.Problem or None
+        Set up by :meth:`setup` (or :meth:`run`); kept for derivatives and inspection.
+    workspace : object or None
+        The one store every phase shares, created by :meth:`setup`.
+    """
+
+    def __init__(self, case: Case | None = None, *, progress: Progress | None = None, iprint: int = -1) -> None:
+        self.case = load_case() if case is None else case
+        self.model = resolve_model(self.case.model, self.case.source)
+        check_units(self.case)
+        self.problem: om.Problem | None = None
+        self.workspace: object | None = None
+        self._progress = progress or (lambda line: None)
+        self._iprint = iprint
+
+    def setup(self) -> om.Problem:
+        """Build and set up the problem, with a fresh workspace; return it."""
+        mission, solver = self.case.mission, self.case.solver
+        self._progress(f"setting up the mission: model {self.model.model_name}, {mission.num_nodes} nodes per phase")
+        self.workspace = self.model.new_workspace()
+        problem = om.Problem(
+            SizingMissionAnalysis(
+                num_nodes=mission.num_nodes,
+                loads_model=self.model,
+                workspace=self.workspace,
+                aircraft=self.case.aircraft_inputs(),
+            ),
+            reports=False,
+        )
+        newton = problem.model.nonlinear_solver = om.NewtonSolver()
+        newton.options["solve_subsystems"] = True
+        newton.options["maxiter"] = solver.maxiter
+        newton.options["atol"] = solver.atol
+        newton.options["rtol"] = solver.rtol
+        newton.options["iprint"] = self._iprint
+        # Raise on non-convergence so that a study can never report an unconverged number as a result.
+        newton.options["err_on_non_converge"] = True
+        problem.model.linear_solver = om.DirectSolver()
+        newton.linesearch = om.BoundsEnforceLS()
+        newton.linesearch.options["print_bound_enforce"] = False
+        problem.setup()
+        self.problem = problem
+        return problem
+
+    def run(self) -> StudyResult:
+        """Set up, fly the staged start to the case's mission and return the result.
+
+        A stage that fails (no convergence, or a loads model refusing an intermediate state) is
+        reported and the next stage is still flown, as the reference example does; the result is
+        converged when the last stage is.
+        """
+        start = time.perf_counter()
+        problem = self.setup()
+        mission = self.case.mission
+        set_takeoff_guesses(problem, mission)
+        stages = convergence_stages(mission)
+        reports = []
+        for number, stage in enumerate(stages, start=1):
+            label = f"stage {number}/{len(stages)} ({stage.description})"
+            self._progress(f"{label}: {stage.range_nmi:g} nmi at {stage.cruise_altitude_ft:g} ft ...")
+            set_stage(problem, mission, stage)
+            stage_start = time.perf_counter()
+            try:
+                problem.run_model()
+            except om.AnalysisError as exc:
+                report = StageReport(stage.description, False, time.perf_counter() - stage_start, str(exc))
+                self._progress(f"{label} did not converge: {exc}")
+            else:
+                report = StageReport(stage.description, True, time.perf_counter() - stage_start)
+                self._progress(f"{label} converged in {report.wall_time_s:.1f} s")
+            reports.append(report)
+        final = reports[-1]
+        return StudyResult(
+            model=self.model.model_name,
+            mtow_kg=_scalar(problem, MTOW, "kg"),
+            oew_kg=_scalar(problem, OEW, "kg"),
+            block_fuel_kg=_scalar(problem, BLOCK_FUEL, "kg"),
+            total_fuel_kg=_scalar(problem, TOTAL_FUEL, "kg"),
+            tofl_m=_scalar(problem, TOFL, "m"),
+            converged=final.converged,
+            wall_time_s=time.perf_counter() - start,
+            message=None if final.converged else f"the mission did not converge: {final.message}",
+            stages=tuple(reports),
+            profile=_profile(problem),
+        )
+
+
+def run_study(case: Case | None = None, *, progress: Progress | None = None, iprint: int = -1) -> StudyResult:
+    """Fly ``case`` (default: the shipped B738 case) and return its :class:`StudyResult`."""
+    return Study(case, progress=progress, iprint=iprint).run()
+
+
+def _scalar(problem: om.Problem, name: str, units: str) -> float:
+    return float(problem.get_val(name, units=units).item())
+
+
+def _profile(problem: om.Problem) -> Mapping[str, Mapping[str, np.ndarray]]:
+    quantities = {
+        "range_nmi": ("range", "nmi"),
+        "altitude_ft": ("fltcond|h", "ft"),
+        "mach": ("fltcond|M", None),
+        "CL": ("fltcond|CL", None),
+        "drag_N": ("drag", "N"),
+    }
+    return MappingProxyType(
+        {
+            phase: MappingProxyType(
+                {
+                    key: np.array(problem.get_val(f"mission.{phase}.{name}", units=units))
+                    for key, (name, units) in quantities.items()
+                }
+            )
+            for phase in PHASES
+        }
+    )
