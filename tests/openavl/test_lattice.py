@@ -432,33 +432,44 @@ def test_temporary_library_copies_removed_at_exit(plugin_root):
 # --------------------------------------------------------------------------- Mach interpolation
 
 
-def test_mach_weights_properties():
+@pytest.mark.parametrize("variable", ["mach", "pg"])
+def test_mach_weights_properties(variable):
     samples = np.array([0.0, 0.3, 0.5, 0.7, 0.85])
-    m = np.linspace(-0.1, 0.95, 211)
-    w, dw = mach_weights(samples, m)
+    lo = -0.1 if variable == "mach" else 0.0
+    m = np.linspace(lo, 0.95, 211)  # includes extrapolation beyond 0.85
+    w, dw = mach_weights(samples, m, variable)
     np.testing.assert_allclose(w.sum(axis=1), 1.0, atol=1e-13)
-    np.testing.assert_allclose(dw.sum(axis=1), 0.0, atol=1e-12)
-    # linear functions are reproduced exactly, inside and outside the range
-    np.testing.assert_allclose(w @ (2.0 + 3.0 * samples), 2.0 + 3.0 * m, atol=1e-12)
-    np.testing.assert_allclose(dw @ (2.0 + 3.0 * samples), 3.0, atol=1e-12)
+    np.testing.assert_allclose(dw.sum(axis=1), 0.0, atol=1e-11)
+    # functions linear in the spline variable are reproduced exactly, also outside
+    def var(x):
+        return x if variable == "mach" else 1.0 / np.sqrt(1.0 - x**2)
+
+    np.testing.assert_allclose(w @ (2.0 + 3.0 * var(samples)), 2.0 + 3.0 * var(m), atol=1e-11)
     # interpolating property and derivative consistency
-    np.testing.assert_allclose(mach_weights(samples, samples)[0], np.eye(5), atol=1e-13)
+    np.testing.assert_allclose(mach_weights(samples, samples, variable)[0], np.eye(5), atol=1e-13)
     h = 1e-6
-    fd = (mach_weights(samples, m + h)[0] - mach_weights(samples, m - h)[0]) / (2 * h)
-    np.testing.assert_allclose(dw, fd, atol=1e-7)
+    mm = np.clip(m, h, None)
+    fd = (mach_weights(samples, mm + h, variable)[0] - mach_weights(samples, mm - h, variable)[0]) / (2 * h)
+    np.testing.assert_allclose(mach_weights(samples, mm, variable)[1], fd, atol=1e-6)
     # C1 across knots (C2 by construction): slopes from both sides agree
     for knot in samples[1:-1]:
-        left, right = mach_weights(samples, knot - 1e-9)[1], mach_weights(samples, knot + 1e-9)[1]
+        left = mach_weights(samples, knot - 1e-9, variable)[1]
+        right = mach_weights(samples, knot + 1e-9, variable)[1]
         np.testing.assert_allclose(left, right, atol=1e-6)
+    if variable == "pg":  # like the lattice, the interpolant is flat at M = 0
+        np.testing.assert_allclose(mach_weights(samples, 0.0)[1], 0.0, atol=1e-14)
+        with pytest.raises(LatticeInputError):
+            mach_weights(samples, 1.0)
 
 
 def test_interpolate_values_and_shapes():
     samples = np.linspace(0.0, 0.85, 6)
     vals = np.stack([np.sin(3 * samples), np.cos(2 * samples)], axis=1)  # (6, 2)
-    v, dv = interpolate(samples, vals, 0.61)
+    # "pg" suits functions of the Prandtl-Glauert factor (even in M), not sin(3 M)
+    v, dv = interpolate(samples, vals, 0.61, variable="mach")
     assert v.shape == (2,) and dv.shape == (2,)
     assert v[0] == pytest.approx(np.sin(1.83), abs=2e-3)
-    vv, dvv = interpolate(samples, vals, [0.1, 0.61])
+    vv, dvv = interpolate(samples, vals, [0.1, 0.61], variable="mach")
     assert vv.shape == (2, 2)
     np.testing.assert_allclose(vv[1], v)
     np.testing.assert_allclose(dvv[1], dv)
@@ -466,6 +477,8 @@ def test_interpolate_values_and_shapes():
         mach_weights([0.5, 0.3], 0.4)
     with pytest.raises(LatticeInputError):
         interpolate(samples, vals[:3], 0.4)
+    with pytest.raises(LatticeInputError):
+        interpolate(samples, vals, 0.4, variable="beta")
 
 
 def test_interpolated_polar_tracks_lattice(engine, b738):

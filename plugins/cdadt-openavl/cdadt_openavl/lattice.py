@@ -746,13 +746,13 @@ class _Session:
 # --------------------------------------------------------------------------- Mach
 
 
-def mach_weights(samples: Any, mach: Any) -> tuple[np.ndarray, np.ndarray]:
-    """Natural cubic spline weights in Mach, and their Mach derivative.
+def mach_weights(samples: Any, mach: Any, variable: str = "pg") -> tuple[np.ndarray, np.ndarray]:
+    """Natural cubic spline weights over Mach samples, and their Mach derivative.
 
     The spline through values ``y_j`` at ``samples[j]`` is ``s(M) = sum_j w_j(M) y_j``,
     so the same weights interpolate values and their geometry derivatives alike.
-    Outside the sample range the spline continues linearly (C2, as the natural end
-    condition has zero curvature).
+    Outside the sample range the spline continues linearly in the interpolation
+    variable (C2, as the natural end condition has zero curvature).
 
     Parameters
     ----------
@@ -760,6 +760,12 @@ def mach_weights(samples: Any, mach: Any) -> tuple[np.ndarray, np.ndarray]:
         Strictly increasing Mach samples, ``n >= 2`` (n = 2 gives linear interpolation).
     mach : float or array_like, shape (m,)
         Evaluation point(s).
+    variable : {"pg", "mach"}, optional
+        Abscissa of the spline. ``"pg"`` (default) uses the Prandtl-Glauert factor
+        ``1 / sqrt(1 - M**2)``: the lattice depends on Mach only through it, its slope
+        is zero at M = 0 like the lattice's, and on the B738 wing it halves the
+        interpolation error of ``k`` and ``dCm_dCL`` relative to plain Mach.
+        Requires ``0 <= M < 1`` for samples and evaluation points.
 
     Returns
     -------
@@ -767,13 +773,29 @@ def mach_weights(samples: Any, mach: Any) -> tuple[np.ndarray, np.ndarray]:
         Shape ``(n,)`` for scalar ``mach``, else ``(m, n)``.
     """
     xs = np.asarray(samples, dtype=float).reshape(-1)
-    n = xs.size
-    if n < 2 or not np.all(np.isfinite(xs)) or not np.all(np.diff(xs) > 0.0):
+    if xs.size < 2 or not np.all(np.isfinite(xs)) or not np.all(np.diff(xs) > 0.0):
         raise LatticeInputError(f"samples must be >= 2 finite, strictly increasing values, got {xs.tolist()}")
     scalar = np.ndim(mach) == 0
     m = np.asarray(mach, dtype=float).reshape(-1)
     if not np.all(np.isfinite(m)):
         raise LatticeInputError("mach must be finite")
+    if variable == "mach":
+        w, dw = _spline_weights(xs, m)
+    elif variable == "pg":
+        if xs[0] < 0.0 or xs[-1] >= 1.0 or np.any(m < 0.0) or np.any(m >= 1.0):
+            raise LatticeInputError("variable='pg' needs 0 <= Mach < 1 for samples and evaluation points")
+        w, dw = _spline_weights(1.0 / np.sqrt(1.0 - xs**2), 1.0 / np.sqrt(1.0 - m**2))
+        dw = dw * (m / (1.0 - m**2) ** 1.5)[:, None]
+    else:
+        raise LatticeInputError(f"variable must be 'pg' or 'mach', got {variable!r}")
+    if scalar:
+        return w[0], dw[0]
+    return w, dw
+
+
+def _spline_weights(xs: np.ndarray, m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Natural cubic spline weights (m, n) and their x-derivative at points ``m``."""
+    n = xs.size
     h = np.diff(xs)
     # Second derivatives s''(x_j) = Q @ y: natural spline (zero at both ends).
     q = np.zeros((n, n))
@@ -806,12 +828,10 @@ def mach_weights(samples: Any, mach: Any) -> tuple[np.ndarray, np.ndarray]:
     dw += ((3 * b**2 - 1) * hi / 6.0)[:, None] * q1
     xe = np.where(m < xs[0], xs[0], xs[-1])
     w = np.where(inside[:, None], w_in, w_in + (m - xe)[:, None] * dw)
-    if scalar:
-        return w[0], dw[0]
     return w, dw
 
 
-def interpolate(samples: Any, values: Any, mach: Any) -> tuple[np.ndarray, np.ndarray]:
+def interpolate(samples: Any, values: Any, mach: Any, variable: str = "pg") -> tuple[np.ndarray, np.ndarray]:
     """Natural cubic spline of ``values`` (sampled at ``samples``) evaluated at ``mach``.
 
     Parameters
@@ -822,13 +842,15 @@ def interpolate(samples: Any, values: Any, mach: Any) -> tuple[np.ndarray, np.nd
         One entry per sample; trailing dimensions are interpolated independently.
     mach : float or array_like, shape (m,)
         Evaluation point(s).
+    variable : {"pg", "mach"}, optional
+        Spline abscissa, see :func:`mach_weights`.
 
     Returns
     -------
     value, dvalue_dmach : numpy.ndarray
         Shape ``values.shape[1:]`` for scalar ``mach``, else ``(m,) + values.shape[1:]``.
     """
-    w, dw = mach_weights(samples, mach)
+    w, dw = mach_weights(samples, mach, variable)
     vals = np.asarray(values, dtype=float)
     if vals.shape[:1] != w.shape[-1:]:
         raise LatticeInputError(f"values must have {w.shape[-1]} rows, got shape {vals.shape}")
