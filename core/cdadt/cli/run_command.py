@@ -1,0 +1,86 @@
+"""``cdadt run``: fly a sizing case with a loads model and print the result.
+
+Progress goes to stderr, and so does anything OpenMDAO or OpenConcept prints while the mission
+runs, so that ``--json`` leaves exactly one JSON object on stdout. Exit status: 0 converged,
+1 the case could not be run (the error names the key), 3 the mission ran and did not converge.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import sys
+
+NOT_CONVERGED = 3
+"""Exit status of a mission that ran and did not converge."""
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``run`` subcommand."""
+    parser = subparsers.add_parser(
+        "run",
+        help="fly a sizing case (default: the B738) and print MTOW, fuel and field length",
+        description="Fly OpenConcept's full sizing mission with an installed loads model.",
+    )
+    parser.add_argument("case", nargs="?", default=None, help="TOML case file (default: the shipped b738.toml)")
+    parser.add_argument("--model", metavar="NAME", help="loads model to fly, by model_name (see `cdadt models`)")
+    parser.add_argument(
+        "--set",
+        dest="settings",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="change a case value by dotted key, value in TOML syntax: mission.range_nmi=2500, "
+        "'overrides.ac|geom|wing|AR=10', model.nspan=30 (repeatable)",
+    )
+    parser.add_argument("--json", action="store_true", help="print one JSON object instead of the summary")
+    parser.add_argument("--plot", metavar="FILE", help="write the mission profile (altitude, Mach, CL, drag) to FILE")
+    parser.add_argument("--verbose", action="store_true", help="show the Newton solver's iterations on stderr")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Validate the case, fly it, report; return the exit status."""
+    from cdadt.cases import load_case
+
+    case = load_case(args.case, model=args.model, settings=args.settings)
+
+    def progress(line: str) -> None:
+        print(f"cdadt: {line}", file=sys.stderr, flush=True)
+
+    # OpenMDAO and OpenConcept print to stdout (solver iterations, surrogate training notes).
+    with contextlib.redirect_stdout(sys.stderr):
+        from cdadt.adapter import Study
+
+        study = Study(case, progress=progress, iprint=2 if args.verbose else -1)
+        result = study.run()
+        if args.plot:
+            from cdadt.adapter.plot import plot_profile
+
+            plot_profile(result, args.plot, title=case.title or None)
+            progress(f"wrote {args.plot}")
+
+    if args.json:
+        print(json.dumps(result.as_dict()))
+    else:
+        print(_summary(result))
+    if not result.converged:
+        print(f"cdadt: {result.message}", file=sys.stderr)
+        return NOT_CONVERGED
+    return 0
+
+
+def _summary(result: object) -> str:
+    rows = (
+        ("model", result.model),
+        ("MTOW", f"{result.mtow_kg:,.1f} kg"),
+        ("OEW", f"{result.oew_kg:,.1f} kg"),
+        ("block fuel", f"{result.block_fuel_kg:,.1f} kg"),
+        ("total fuel with reserves", f"{result.total_fuel_kg:,.1f} kg"),
+        ("takeoff field length", f"{result.tofl_m:,.1f} m"),
+        ("converged", "yes" if result.converged else "NO"),
+        ("wall time", f"{result.wall_time_s:.1f} s"),
+    )
+    width = max(len(label) for label, _ in rows)
+    return "\n".join(f"{label.ljust(width)}  {value}" for label, value in rows)
