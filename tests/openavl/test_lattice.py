@@ -167,6 +167,8 @@ def test_derivatives_match_central_differences(engine, make_wing):
     x0 = _as_vector(wing, mach)
     fd = np.zeros_like(jac)
     for j in range(x0.size):
+        if j == 12:  # XYZref[1] is pinned to the symmetry plane: no freedom, zero partial
+            continue
         h = 1e-6 * max(1.0, abs(x0[j]))
         xs = [x0.copy() for _ in range(2)]
         if j == 2:  # root y sits on the symmetry plane: second-order one-sided difference
@@ -256,6 +258,7 @@ BAD_WINGS = {
     "NaN sweep": {"xles": [0.0, np.nan]},
     "NaN XYZref": {"XYZref": [np.nan, 0.0, 0.0]},
     "XYZref wrong size": {"XYZref": [1.0, 0.0]},
+    "XYZref off the symmetry plane": {"XYZref": [3.0, 2.0, 0.0]},
     "three sections": {"chords": [6.0, 3.0, 1.0]},
     "text chord": {"chords": ["a", "b"]},
 }

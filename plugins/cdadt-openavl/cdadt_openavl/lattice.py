@@ -179,7 +179,9 @@ class HalfWing:
     Sref, Cref, Bref : float
         Reference area (full wing), chord and span (full span), all > 0.
     XYZref : array_like, shape (3,)
-        Moment reference point [m] (the caller passes the quarter-MAC point).
+        Moment reference point [m] (the caller passes the quarter-MAC point). It must
+        lie on the symmetry plane, ``|XYZref[1]| <= 1e-9 * Bref`` (stored as exactly 0),
+        else roll and yaw moments would not vanish in symmetric flight.
 
     Raises
     ------
@@ -203,7 +205,12 @@ class HalfWing:
             put(self, name, _vector(name, getattr(self, name), 2))
         for name in ("Sref", "Cref", "Bref"):
             put(self, name, _positive(name, getattr(self, name)))
-        put(self, "XYZref", _vector("XYZref", self.XYZref, 3))
+        xyz = _vector("XYZref", self.XYZref, 3)
+        if abs(xyz[1]) > 1e-9 * self.Bref:
+            raise LatticeInputError(f"XYZref must lie on the symmetry plane y = 0, got y = {xyz[1]}")
+        xyz = np.array([xyz[0], 0.0, xyz[2]])
+        xyz.setflags(write=False)
+        put(self, "XYZref", xyz)
         if not np.all(self.chords > 0.0):
             raise LatticeInputError(f"chords must be > 0, got {self.chords.tolist()}")
         if self.yles[0] < 0.0:
