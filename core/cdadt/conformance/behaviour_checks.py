@@ -1,0 +1,207 @@
+"""Checks of a built model's behaviour: building, the workspace, shapes, points and repeatability."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from cdadt.conformance.evaluation import build, coefficients_of, coefficients_problem, gradients_problem
+from cdadt.conformance.panel import panel_condition, panel_wings
+from cdadt.models import AerodynamicLoads, FlightCondition, Planform
+
+__all__ = [
+    "POINTWISE_RTOL",
+    "check_build",
+    "check_coefficients_shape",
+    "check_determinism",
+    "check_drag_force",
+    "check_gradient_keys",
+    "check_points_independent",
+    "check_workspace",
+]
+
+POINTWISE_RTOL = 1e-10
+"""How closely answers that must agree in exact arithmetic must agree in floating point.
+
+Used where two evaluations legitimately differ in rounding (a vectorised and a point-by-point
+evaluation, a cached and a fresh solve). Bitwise repeatability is check ``determinism``'s.
+"""
+
+# A store of one of these types cannot be told apart from a model's own bookkeeping by type.
+_BUILTIN_CONTAINERS = (dict, list, set, tuple, frozenset, object)
+
+
+def _observe(
+    built: AerodynamicLoads, model: type[AerodynamicLoads], condition: FlightCondition, planform: Planform
+) -> dict[str, np.ndarray]:
+    """Return the six coefficients and, when they are well formed, the gradients, by name."""
+    observed = {
+        f"coefficient {name}": value for name, value in coefficients_of(built, condition, planform).as_dict().items()
+    }
+    gradients = built.drag_gradients(condition, planform)
+    if gradients_problem(gradients, model, condition) is None:
+        observed.update({f"gradient {name}": np.asarray(value, dtype=float) for name, value in gradients.items()})
+    return observed
+
+
+def _differences(expected: dict[str, np.ndarray], actual: dict[str, np.ndarray], rtol: float) -> list[str]:
+    """Return a sentence for every quantity where ``actual`` is not ``expected`` to ``rtol``."""
+    found = []
+    for name in expected.keys() & actual.keys():
+        a, b = expected[name], actual[name]
+        if a.shape != b.shape:
+            found.append(f"{name} has shape {b.shape} instead of {a.shape}")
+        elif rtol == 0.0 and (a.dtype != b.dtype or a.tobytes() != b.tobytes()):
+            found.append(f"{name} differs by up to {np.max(np.abs(a - b)):.3g}")
+        elif rtol > 0.0 and not np.allclose(b, a, rtol=rtol, atol=0.0):
+            found.append(f"{name} differs by up to {np.max(np.abs(a - b)):.3g}")
+    return sorted(found)
+
+
+def check_build(model: type[AerodynamicLoads]) -> None:
+    """``build`` works with ``workspace=None`` and with ``new_workspace()``, on every panel wing."""
+    for wing in panel_wings():
+        for label, workspace in (("workspace=None", None), ("new_workspace()", model.new_workspace())):
+            built = build(model, wing.planform, workspace=workspace)
+            if not isinstance(built, model):
+                raise AssertionError(
+                    f"build(..., {label}) on wing {wing.label} returned {type(built).__name__}, not an instance "
+                    f"of {model.__qualname__} (the options in force live on the class)"
+                )
+
+
+def _held_stores(built: AerodynamicLoads, given: object) -> list[str]:
+    """Return the attributes of ``built`` that hold a store which is not the one it was given.
+
+    A store is recognised by name (an attribute whose name contains ``workspace``) or, when the
+    workspace is an instance of the model's own class rather than a builtin container, by type.
+    """
+    attributes: dict[str, Any] = dict(getattr(built, "__dict__", {}))
+    for klass in type(built).__mro__:
+        for slot in getattr(klass, "__slots__", ()):
+            if isinstance(slot, str) and hasattr(built, slot):
+                attributes.setdefault(slot, getattr(built, slot))
+    by_type = type(given) not in _BUILTIN_CONTAINERS
+    held = []
+    for name, value in attributes.items():
+        if value is None or value is given:
+            continue
+        if "workspace" in name.lower() or (by_type and type(value) is type(given)):
+            held.append(f"{name} = {type(value).__name__} object at {id(value):#x}")
+    return held
+
+
+def check_workspace(model: type[AerodynamicLoads]) -> None:
+    """Check the caller's workspace is fresh per study, handed back unchanged and safely reused.
+
+    Observable meaning of "unchanged": ``new_workspace()`` returns a new object on every call
+    (one shared between studies is module-level state under another name); the object keeps its
+    type through every build and evaluation; a built model that keeps a store keeps the very
+    object it was given (no ``workspace or {}`` substitute); and answers from a store reused
+    across builds of different wings equal the answers with ``workspace=None`` (no stale entry).
+    """
+    first, second = model.new_workspace(), model.new_workspace()
+    if first is not None and first is second:
+        raise AssertionError(
+            "new_workspace() returned the same object twice: a store shared between studies is module-level state"
+        )
+    store_type = type(first)
+    condition = panel_condition()
+    wings = list(panel_wings())[:2]
+    reference = {
+        wing.label: _observe(build(model, wing.planform, workspace=None), model, condition, wing.planform)
+        for wing in wings
+    }
+    for wing in (wings[0], wings[1], wings[0]):
+        built = build(model, wing.planform, workspace=first)
+        observed = _observe(built, model, condition, wing.planform)
+        if type(first) is not store_type:
+            raise AssertionError(
+                f"the workspace changed type from {store_type.__name__} to {type(first).__name__} during build"
+            )
+        if first is not None:
+            held = _held_stores(built, first)
+            if held:
+                raise AssertionError(
+                    "the model built with workspace W keeps a different store instead of W: "
+                    + "; ".join(held)
+                    + " (a falsy empty store replaced by `workspace or ...` is the usual cause)"
+                )
+        differences = _differences(reference[wing.label], observed, POINTWISE_RTOL)
+        if differences:
+            raise AssertionError(
+                f"with a workspace reused across builds, wing {wing.label} gives other answers than with "
+                f"workspace=None: {'; '.join(differences)} (a stale or wrongly keyed store entry)"
+            )
+
+
+def check_coefficients_shape(model: type[AerodynamicLoads]) -> None:
+    """``coefficients`` returns AeroCoefficients with as many points as the condition, for one and for many."""
+    condition = panel_condition()
+    wing = next(panel_wings())
+    built = build(model, wing.planform)
+    for label, points in (("one point", condition[0]), ("many points", condition)):
+        problem = coefficients_problem(built.coefficients(points, wing.planform), points)
+        if problem:
+            raise AssertionError(f"for {label}: {problem}")
+
+
+def check_points_independent(model: type[AerodynamicLoads]) -> None:
+    """Check a many-point evaluation equals the point-by-point ones (coefficients and gradients)."""
+    condition = panel_condition()
+    for wing in list(panel_wings())[:2]:
+        built = build(model, wing.planform)
+        together = _observe(built, model, condition, wing.planform)
+        for index in range(len(condition)):
+            alone = _observe(built, model, condition[index], wing.planform)
+            picked = {name: values[index : index + 1] for name, values in together.items()}
+            differences = _differences(alone, picked, POINTWISE_RTOL)
+            if differences:
+                raise AssertionError(
+                    f"on wing {wing.label}, point {index} evaluated within the whole condition differs from "
+                    f"the point alone: {'; '.join(differences)}"
+                )
+
+
+def check_drag_force(model: type[AerodynamicLoads]) -> None:
+    """``drag`` equals CD * dynamic pressure * reference area at every point."""
+    condition = panel_condition()
+    for wing in panel_wings():
+        built = build(model, wing.planform)
+        cd = coefficients_of(built, condition, wing.planform).CD
+        expected = cd * condition.dynamic_pressure * wing.planform.area
+        drag = np.asarray(built.drag(condition, wing.planform), dtype=float)
+        if drag.shape != expected.shape or not np.allclose(drag, expected, rtol=1e-12, atol=0.0):
+            raise AssertionError(f"on wing {wing.label}, drag() returned {drag!r}; CD*q*S is {expected!r}")
+
+
+def check_gradient_keys(model: type[AerodynamicLoads]) -> None:
+    """``drag_gradients`` returns every required name, each finite with CL's shape, for one and many points."""
+    condition = panel_condition()
+    for wing in panel_wings():
+        built = build(model, wing.planform)
+        for points in (condition[0], condition):
+            problem = gradients_problem(built.drag_gradients(points, wing.planform), model, points)
+            if problem:
+                raise AssertionError(f"on wing {wing.label} at {len(points)} point(s): {problem}")
+
+
+def check_determinism(model: type[AerodynamicLoads]) -> None:
+    """Check the same inputs give the same bits: again, and rebuilt with the same, a fresh and no store."""
+    condition = panel_condition()
+    for wing in list(panel_wings())[:2]:
+        store = model.new_workspace()
+        first = build(model, wing.planform, workspace=store)
+        expected = _observe(first, model, condition, wing.planform)
+        rebuilds = (
+            ("the same model evaluated again", None),
+            ("a rebuild with the same workspace", store),
+            ("a rebuild with a fresh workspace", model.new_workspace()),
+            ("a rebuild with workspace=None", None),
+        )
+        for index, (label, workspace) in enumerate(rebuilds):
+            again = first if index == 0 else build(model, wing.planform, workspace=workspace)
+            differences = _differences(expected, _observe(again, model, condition, wing.planform), 0.0)
+            if differences:
+                raise AssertionError(f"on wing {wing.label}, {label} changed the bits: {'; '.join(differences)}")

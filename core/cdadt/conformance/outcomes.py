@@ -1,0 +1,80 @@
+"""How a check reports: pass by returning, fail by asserting, warn, or skip; and what a run records."""
+
+from __future__ import annotations
+
+import unittest
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from typing import Any, Literal
+
+__all__ = ["STATUSES", "CheckResult", "CheckSkipped", "ConformanceReport", "ConformanceWarning", "Status"]
+
+Status = Literal["passed", "failed", "warning", "skipped", "error"]
+
+STATUSES: tuple[Status, ...] = ("passed", "failed", "warning", "skipped", "error")
+"""Every status a check can end in. ``failed`` and ``error`` fail a model; ``warning`` only under --strict."""
+
+
+class ConformanceWarning(UserWarning):
+    """Issued (with :func:`warnings.warn`) by a check that found something suspicious but not wrong.
+
+    Under pytest it appears in the warnings summary; ``-W error::cdadt.conformance.ConformanceWarning``
+    turns it into a failure, which is what ``cdadt check --strict`` does.
+    """
+
+
+class CheckSkipped(unittest.SkipTest):
+    """Raised by a check that cannot judge the model, e.g. because a precondition another check owns fails.
+
+    A subclass of :class:`unittest.SkipTest`, so pytest reports it as a skip without any glue.
+    """
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    """The outcome of one check on one model.
+
+    Attributes
+    ----------
+    check : str
+        The check id, e.g. ``"gradient_accuracy"``.
+    status : str
+        One of :data:`STATUSES`.
+    message : str
+        Empty when passed; otherwise what was found, in one or a few sentences.
+    seconds : float
+        Wall time the check took.
+    """
+
+    check: str
+    status: Status
+    message: str
+    seconds: float
+
+    def as_dict(self) -> dict[str, Any]:
+        """Return the record ``cdadt check --json`` prints for this check."""
+        record = asdict(self)
+        record["seconds"] = round(self.seconds, 4)
+        return record
+
+
+@dataclass(frozen=True)
+class ConformanceReport:
+    """Every check's result for one model."""
+
+    model: str
+    results: tuple[CheckResult, ...]
+
+    @property
+    def checks_run(self) -> int:
+        """How many checks ran (skipped ones included: they ran and chose not to judge)."""
+        return len(self.results)
+
+    def passed(self, strict: bool = False) -> bool:
+        """Whether no check failed or errored (and, when ``strict``, none warned)."""
+        bad: Sequence[str] = ("failed", "error", "warning") if strict else ("failed", "error")
+        return not any(result.status in bad for result in self.results)
+
+    def count(self, status: Status) -> int:
+        """Return how many checks ended in ``status``."""
+        return sum(result.status == status for result in self.results)

@@ -1,0 +1,59 @@
+"""The plain runner: every check on one model, each outcome recorded rather than raised."""
+
+from __future__ import annotations
+
+import time
+import warnings
+from collections.abc import Iterable, Iterator
+
+from cdadt.conformance.outcomes import CheckResult, CheckSkipped, ConformanceReport, ConformanceWarning
+from cdadt.conformance.suite import Check, all_checks, check_id
+from cdadt.models import AerodynamicLoads
+
+__all__ = ["iter_results", "run_check", "run_checks"]
+
+
+def run_check(model: type[AerodynamicLoads], check: Check) -> CheckResult:
+    """Run one check and return its result; never raises (except KeyboardInterrupt and SystemExit).
+
+    ``AssertionError`` is ``failed``; a :class:`ConformanceWarning` issued (and no failure) is
+    ``warning``; :class:`CheckSkipped` is ``skipped``; any other exception, usually one the
+    model raised where none was expected, is ``error``.
+    """
+    start = time.perf_counter()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ConformanceWarning)
+        try:
+            check(model)
+        except AssertionError as exc:
+            status, message = "failed", str(exc) or "assertion failed"
+        except CheckSkipped as exc:
+            status, message = "skipped", str(exc)
+        except Exception as exc:  # a check reports whatever the model raised, it does not die of it
+            status, message = "error", f"{type(exc).__name__}: {exc}"
+        else:
+            raised = [str(w.message) for w in caught if issubclass(w.category, ConformanceWarning)]
+            status, message = ("warning", "; ".join(raised)) if raised else ("passed", "")
+    return CheckResult(check_id(check), status, message, time.perf_counter() - start)  # type: ignore[arg-type]
+
+
+def iter_results(model: type[AerodynamicLoads], checks: Iterable[Check] | None = None) -> Iterator[CheckResult]:
+    """Yield each check's result as soon as it is known (for progress reporting)."""
+    for check in all_checks() if checks is None else checks:
+        yield run_check(model, check)
+
+
+def run_checks(model: type[AerodynamicLoads], checks: Iterable[Check] | None = None) -> ConformanceReport:
+    """Run every check (or ``checks``) on ``model`` and return the report.
+
+    Examples
+    --------
+    >>> from cdadt.conformance import run_checks
+    >>> from cdadt.plugins import get_model
+    >>> report = run_checks(get_model("parabolic_polar"))  # doctest: +SKIP
+    >>> report.passed(), report.checks_run  # doctest: +SKIP
+    (True, 16)
+    """
+    name = getattr(model, "model_name", None)
+    label = name if isinstance(name, str) and name else getattr(model, "__qualname__", repr(model))
+    return ConformanceReport(model=label, results=tuple(iter_results(model, checks)))

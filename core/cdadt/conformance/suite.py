@@ -1,0 +1,67 @@
+"""The one list of every conformance check, in the order they run.
+
+A check is a plain function of a model class that returns ``None`` when the model conforms,
+raises ``AssertionError`` when it does not, issues a :class:`ConformanceWarning` for something
+suspicious and raises :class:`CheckSkipped` when it cannot judge. Its id is its name without
+the ``check_`` prefix.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+
+from cdadt.conformance.adapter_checks import check_adapter_partials
+from cdadt.conformance.bad_input_checks import check_bad_input
+from cdadt.conformance.behaviour_checks import (
+    check_build,
+    check_coefficients_shape,
+    check_determinism,
+    check_drag_force,
+    check_gradient_keys,
+    check_points_independent,
+    check_workspace,
+)
+from cdadt.conformance.contract_checks import (
+    check_concrete_subclass,
+    check_drag_depends_on,
+    check_drag_not_overridden,
+    check_gradient_names,
+    check_model_name,
+)
+from cdadt.conformance.derivative_checks import check_gradient_accuracy, check_sparsity
+from cdadt.models import AerodynamicLoads
+
+__all__ = ["Check", "all_checks", "check_id", "check_ids"]
+
+Check = Callable[[type[AerodynamicLoads]], None]
+
+
+def all_checks() -> Iterator[Check]:
+    """Yield every check: class contract first, then behaviour, derivatives, the adapter, bad input."""
+    yield check_concrete_subclass
+    yield check_model_name
+    yield check_gradient_names
+    yield check_drag_depends_on
+    yield check_drag_not_overridden
+    yield check_build
+    yield check_workspace
+    yield check_coefficients_shape
+    yield check_points_independent
+    yield check_drag_force
+    yield check_gradient_keys
+    yield check_gradient_accuracy
+    yield check_sparsity
+    yield check_adapter_partials
+    yield check_bad_input
+    yield check_determinism
+
+
+def check_id(check: Check) -> str:
+    """Return the id a check is reported and marked under, e.g. ``"gradient_accuracy"``."""
+    name = getattr(check, "__name__", repr(check))
+    return name.removeprefix("check_")
+
+
+def check_ids() -> tuple[str, ...]:
+    """Return every check id, in order."""
+    return tuple(check_id(check) for check in all_checks())
