@@ -443,6 +443,7 @@ def test_mach_weights_properties(variable):
     w, dw = mach_weights(samples, m, variable)
     np.testing.assert_allclose(w.sum(axis=1), 1.0, atol=1e-13)
     np.testing.assert_allclose(dw.sum(axis=1), 0.0, atol=1e-11)
+
     # functions linear in the spline variable are reproduced exactly, also outside
     def var(x):
         return x if variable == "mach" else 1.0 / np.sqrt(1.0 - x**2)

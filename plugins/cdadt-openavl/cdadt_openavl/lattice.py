@@ -16,8 +16,11 @@ Public surface
   :meth:`LatticeEngine.solve` (values), :meth:`LatticeEngine.solve_with_derivatives`,
   :meth:`LatticeEngine.evaluate` (raw coefficients at one angle of attack).
 * :class:`Polar` - result of a solve.
-* :func:`mach_weights`, :func:`interpolate` - natural cubic spline in Mach, linear in
-  the sample values.
+* :func:`mach_weights`, :func:`interpolate` - natural cubic spline over Mach samples
+  (by default in the Prandtl-Glauert factor), linear in the sample values.
+
+CL and CD of the polar are the Trefftz-plane pair (CLff, CDff), for which the quadratic
+is exact; the near-field CL differs by ~0.3 % and its CD is not exactly quadratic.
 * :class:`LatticeError`, :class:`LatticeInputError` - the only exceptions raised on
   purpose.
 """
@@ -98,17 +101,19 @@ _CG_KEYS = ("X cg", "Y cg", "Z cg")
 _FUNCS = ("CLff", "CDff", "Cm")
 
 #: Differentiable inputs and their sizes, in the order of the flattened Jacobian.
-INPUT_NAMES: dict[str, int] = {
-    "xles": 2,
-    "yles": 2,
-    "zles": 2,
-    "chords": 2,
-    "Sref": 1,
-    "Cref": 1,
-    "Bref": 1,
-    "XYZref": 3,
-    "mach": 1,
-}
+INPUT_NAMES: Mapping[str, int] = MappingProxyType(
+    {
+        "xles": 2,
+        "yles": 2,
+        "zles": 2,
+        "chords": 2,
+        "Sref": 1,
+        "Cref": 1,
+        "Bref": 1,
+        "XYZref": 3,
+        "mach": 1,
+    }
+)
 #: Polar coefficients that carry derivatives.
 OUTPUT_NAMES = ("CDmin", "k", "CLminD", "Cm0", "dCm_dCL")
 
@@ -466,9 +471,7 @@ class LatticeEngine:
         """Lattice densities ``(nchord, nspan)`` that currently own a solver."""
         return tuple(self._slots)
 
-    def solve(
-        self, wing: HalfWing, mach: float, nchord: int = DEFAULT_NCHORD, nspan: int = DEFAULT_NSPAN
-    ) -> Polar:
+    def solve(self, wing: HalfWing, mach: float, nchord: int = DEFAULT_NCHORD, nspan: int = DEFAULT_NSPAN) -> Polar:
         """Polar values only (three lattice solves, no adjoint).
 
         Parameters
