@@ -56,6 +56,14 @@ def gfortran_flushers() -> list[Callable[[], None]]:
     return flushers
 
 
+def _flush_python_streams() -> None:
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (AttributeError, OSError, ValueError):
+            pass
+
+
 class FdCapture:
     """Reusable context manager that captures descriptors 1 and 2 into a temp file.
 
@@ -94,12 +102,8 @@ class FdCapture:
     def __enter__(self) -> FdCapture:
         if self._saved:
             raise RuntimeError("FdCapture is not re-entrant")
-        # Python-level buffers first, so earlier prints are not swallowed.
-        for stream in (sys.stdout, sys.stderr):
-            try:
-                stream.flush()
-            except (AttributeError, OSError, ValueError):
-                pass
+        # Earlier output, Python's and Fortran's, goes to the real streams first.
+        _flush_python_streams()
         for flush in self.flushers:
             flush()
         self._file.seek(0)
@@ -120,6 +124,8 @@ class FdCapture:
         exc: BaseException | None,
         tb: TracebackType | None,
     ) -> None:
+        # Python-level writes made inside the block belong to the capture as well.
+        _flush_python_streams()
         for flush in self.flushers:
             flush()
         for fd, saved in reversed(self._saved):
