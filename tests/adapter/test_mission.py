@@ -1,0 +1,146 @@
+"""The full sizing mission with parabolic_polar: parity with OpenConcept's B738_sizing and totals.
+
+One converged cdadt mission and one converged reference, each ~7 s at 11 nodes, are shared by
+every test of the module. Block-fuel totals are checked against central finite differences
+(relative step 1e-5, every point a re-converged mission): they agree to better than 1e-5
+relative (measured: ~3e-6 for S_ref, whose derivative nearly cancels, 1e-6 for taper, <1e-7
+for AR, sweep and e).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import os
+
+import numpy as np
+import openmdao.api as om
+import pytest
+from cdadt.adapter import AerodynamicLoadsComp, SizingMissionAnalysis, Study
+from cdadt.adapter.analysis import BLOCK_FUEL, MTOW, OEW, TOFL, TOTAL_FUEL
+from cdadt.cases import load_case
+from cdadt_polar import PolarLoads
+
+NUM_NODES = 11
+WING = ["ac|geom|wing|S_ref", "ac|geom|wing|AR", "ac|geom|wing|c4sweep", "ac|geom|wing|taper", "ac|aero|polar|e"]
+TOTALS_RTOL = 1e-5
+
+
+@pytest.fixture(scope="module")
+def reference():
+    from openconcept.examples.B738_sizing import run_738_sizing_analysis
+
+    previous = os.environ.get("OPENMDAO_REPORTS")
+    os.environ["OPENMDAO_REPORTS"] = "0"  # the example's Problem would otherwise write report files
+    try:
+        with contextlib.redirect_stdout(io.StringIO()):  # its Newton prints every iteration
+            problem = run_738_sizing_analysis(num_nodes=NUM_NODES)
+    finally:
+        if previous is None:
+            del os.environ["OPENMDAO_REPORTS"]
+        else:
+            os.environ["OPENMDAO_REPORTS"] = previous
+    return problem
+
+
+@pytest.fixture(scope="module")
+def study():
+    study = Study(load_case(settings=[f"mission.num_nodes={NUM_NODES}"]))
+    study.result = study.run()
+    return study
+
+
+@pytest.mark.parametrize(
+    ("attribute", "path", "units"),
+    [
+        ("mtow_kg", MTOW, "kg"),
+        ("oew_kg", OEW, "kg"),
+        ("block_fuel_kg", BLOCK_FUEL, "kg"),
+        ("total_fuel_kg", TOTAL_FUEL, "kg"),
+        ("tofl_m", TOFL, "m"),
+    ],
+)
+def test_polar_mission_reproduces_openconcept_b738(study, reference, attribute, path, units):
+    assert study.result.converged
+    expected = reference.get_val(path, units=units).item()
+    assert getattr(study.result, attribute) == pytest.approx(expected, rel=1e-10, abs=0.0)
+
+
+def test_result_is_the_b738(study):
+    # The reference's own figures at 11 nodes, so a regression in both would still show.
+    result = study.result
+    assert result.mtow_kg == pytest.approx(78345.113, abs=0.01)
+    assert result.block_fuel_kg == pytest.approx(15976.637, abs=0.01)
+    assert [stage.converged for stage in result.stages] == [True, True, True]
+    assert set(result.as_dict()) == set(result.SUMMARY_KEYS)
+    for values in result.profile.values():
+        assert len(values["drag_N"]) == NUM_NODES and np.all(values["drag_N"] > 0.0)
+
+
+def test_every_phase_flies_the_loads_component_with_the_one_workspace(study):
+    components = [s for s in study.problem.model.system_iter(recurse=True) if isinstance(s, AerodynamicLoadsComp)]
+    phases = {c.pathname.split(".")[1] for c in components}
+    assert phases == {
+        "v0v1",
+        "v1vr",
+        "rotate",
+        "v1v0",
+        "engineoutclimb",
+        "climb",
+        "cruise",
+        "descent",
+        "reserve_climb",
+        "reserve_cruise",
+        "reserve_descent",
+        "loiter",
+    }
+    assert all(c.options["workspace"] is study.workspace for c in components)
+    assert all(c.options["model"] is PolarLoads for c in components)
+
+
+def check_block_fuel_totals(problem):
+    data = problem.check_totals(
+        of=[BLOCK_FUEL], wrt=WING, method="fd", form="central", step=1e-5, step_calc="rel", out_stream=None
+    )
+    errors = {}
+    for (_, wrt), entry in data.items():
+        analytic, fd = entry["J_fwd"] if "J_fwd" in entry else entry["J_rev"], entry["J_fd"]
+        errors[wrt] = float(np.max(np.abs(analytic - fd) / np.abs(fd)))
+    return data, errors
+
+
+@pytest.fixture(scope="module")
+def totals_check(study):
+    return check_block_fuel_totals(study.problem)
+
+
+def test_block_fuel_totals_match_finite_differences(totals_check):
+    _, errors = totals_check
+    assert set(errors) == set(WING)
+    assert max(errors.values()) < TOTALS_RTOL, errors
+
+
+def test_totals_check_catches_a_one_per_mille_error(totals_check):
+    data, _ = totals_check
+    for entry in data.values():
+        analytic = entry["J_fwd"] if "J_fwd" in entry else entry["J_rev"]
+        assert np.max(np.abs(1.001 * analytic - entry["J_fd"]) / np.abs(entry["J_fd"])) > TOTALS_RTOL
+
+
+def test_analysis_group_creates_one_workspace_when_none_is_given():
+    created = []
+
+    class Stored(PolarLoads):
+        model_name = "stored_polar"
+
+        @classmethod
+        def new_workspace(cls):
+            created.append(object())
+            return created[-1]
+
+    problem = om.Problem(SizingMissionAnalysis(num_nodes=3, loads_model=Stored), reports=False)
+    problem.setup()
+    problem.final_setup()
+    components = [s for s in problem.model.system_iter(recurse=True) if isinstance(s, AerodynamicLoadsComp)]
+    assert len(created) == 1 and len(components) == 12
+    assert all(c.options["workspace"] is created[0] for c in components)
