@@ -1,0 +1,119 @@
+"""``cdadt check``: run the conformance suite on installed models, each in its own process."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import IO, Any
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``check`` subcommand."""
+    parser = subparsers.add_parser(
+        "check",
+        help="run the conformance suite on installed loads models",
+        description=(
+            "Run every conformance check on the named models (default: all installed), each model in "
+            "its own process. Exit 0 only when every model passes; warnings fail only with --strict."
+        ),
+    )
+    parser.add_argument("models", nargs="*", metavar="MODEL", help="model_name to check (default: all installed)")
+    parser.add_argument("--json", action="store_true", help="print the results as one JSON object")
+    parser.add_argument("--strict", action="store_true", help="treat warnings as failures")
+    parser.add_argument("--jobs", type=_positive_int, default=1, metavar="N", help="models checked at once (default 1)")
+    parser.add_argument(
+        "--timeout", type=float, default=3600.0, metavar="SECONDS", help="per model, before it is stopped (3600)"
+    )
+    parser.set_defaults(func=run)
+
+
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+class _Progress:
+    """A one-line bar redrawn in place on a terminal; one line per finished model otherwise."""
+
+    def __init__(self, stream: IO[str], total_checks: int, models: int) -> None:
+        self._stream, self._total, self._models = stream, max(total_checks, 1), models
+        self._done_checks = self._done_models = 0
+        self._tty = stream.isatty()
+        self._current = ""
+
+    def __call__(self, event: tuple[str, str, Any]) -> None:
+        kind, model, payload = event
+        if kind == "start":
+            self._current = f"{model}: {payload}"
+        elif kind == "result":
+            self._done_checks += 1
+        elif kind == "finished":
+            self._done_models += 1
+            if not self._tty:
+                verdict = "passed" if payload.report.passed() else "FAILED"
+                print(
+                    f"[{self._done_models}/{self._models}] {model}: {verdict} "
+                    f"({len(payload.results)} checks, {payload.seconds:.1f} s)",
+                    file=self._stream,
+                    flush=True,
+                )
+        if self._tty:
+            filled = int(30 * min(self._done_checks, self._total) / self._total)
+            line = f"\r[{'#' * filled}{'.' * (30 - filled)}] {self._done_checks}/{self._total} checks  {self._current}"
+            self._stream.write(line[:120].ljust(120))
+            self._stream.flush()
+
+    def close(self) -> None:
+        if self._tty:
+            self._stream.write("\r" + " " * 120 + "\r")
+            self._stream.flush()
+
+
+def run(args: argparse.Namespace) -> int:
+    """Check the models and print the summary (or JSON); exit 1 unless every model passes."""
+    from cdadt.cli._table import format_table
+    from cdadt.conformance.isolation import discover, run_isolated
+    from cdadt.conformance.suite import check_ids
+
+    targets = discover(args.models)
+    if not targets:
+        print("cdadt: no loads models are installed, so there is nothing to check", file=sys.stderr)
+        return 1
+    runnable = sum(target.load_error is None for target in targets)
+    progress = _Progress(sys.stderr, runnable * len(check_ids()), len(targets))
+    try:
+        runs = run_isolated(targets, jobs=args.jobs, on_event=progress, timeout=args.timeout)
+    finally:
+        progress.close()
+    passed = all(run.report.passed(args.strict) for run in runs)
+    if args.json:
+        document = {
+            "checks_run": sum(len(run.results) for run in runs),
+            "models": [run.as_dict(args.strict) for run in runs],
+        }
+        print(json.dumps(document, indent=2))
+        return 0 if passed else 1
+
+    statuses = ("passed", "failed", "warning", "skipped", "error")
+    rows = [
+        (
+            run.model,
+            run.distribution,
+            *(run.report.count(status) for status in statuses),
+            f"{run.seconds:.1f}",
+            "PASS" if run.report.passed(args.strict) else "FAIL",
+        )
+        for run in runs
+    ]
+    print(format_table(("model", "distribution", *statuses, "seconds", "verdict"), rows))
+    for run in runs:
+        for result in run.results:
+            if result.status not in ("passed", "skipped"):
+                print(f"\n{run.model}: {result.check} [{result.status}]\n  {result.message}")
+    total = sum(len(run.results) for run in runs)
+    failed = sum(not run.report.passed(args.strict) for run in runs)
+    print(f"\n{total} checks on {len(runs)} models; {failed} model(s) failed{' (strict)' if args.strict else ''}")
+    return 0 if passed else 1

@@ -1,0 +1,234 @@
+"""Running the suite on installed models, each in its own subprocess, several at a time.
+
+A model is native code as often as not, and native code can end its process: a segmentation
+fault, LAPACK calling ``exit``. Running each model in a worker process
+(:mod:`cdadt.conformance._worker`) turns that into one failed model with the signal or exit
+code named, while the other models still run.
+"""
+
+from __future__ import annotations
+
+import json
+import queue
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from importlib import metadata
+from typing import Any
+
+from cdadt.conformance.outcomes import CheckResult, ConformanceReport
+
+__all__ = ["ModelRun", "Target", "discover", "run_isolated"]
+
+_WORKER = (sys.executable, "-m", "cdadt.conformance._worker")
+
+Event = tuple[str, str, Any]
+"""(kind, model, payload): ``("start", model, check_id)``, ``("result", model, CheckResult)``,
+``("finished", model, ModelRun)``."""
+
+
+@dataclass(frozen=True)
+class Target:
+    """A model to check: where it comes from, and why it cannot be checked if it cannot."""
+
+    model: str
+    distribution: str
+    entry_point: str | None = None
+    load_error: str | None = None
+
+
+@dataclass
+class ModelRun:
+    """Every check result of one model, and how long its process ran."""
+
+    model: str
+    distribution: str
+    results: list[CheckResult] = field(default_factory=list)
+    seconds: float = 0.0
+
+    @property
+    def report(self) -> ConformanceReport:
+        """The results as a :class:`ConformanceReport`."""
+        return ConformanceReport(self.model, tuple(self.results))
+
+    def as_dict(self, strict: bool = False) -> dict[str, Any]:
+        """Return the record ``cdadt check --json`` prints for this model."""
+        return {
+            "model": self.model,
+            "distribution": self.distribution,
+            "passed": self.report.passed(strict),
+            "checks": [result.as_dict() for result in self.results],
+        }
+
+
+def _load_failure(target: Target) -> ModelRun:
+    return ModelRun(target.model, target.distribution, [CheckResult("load", "error", target.load_error or "", 0.0)])
+
+
+def _list(entry_point: str | None = None, timeout: float = 300.0) -> tuple[list[dict[str, Any]] | None, str]:
+    """Ask a worker for the installed models; return ``(records, "")`` or ``(None, why it failed)``."""
+    command = [*_WORKER, "--list"] + ([] if entry_point is None else ["--entry-point", entry_point])
+    try:
+        completed = subprocess.run(command, capture_output=True, text=True, timeout=timeout, check=False)
+    except subprocess.TimeoutExpired:
+        return None, f"listing the models did not finish in {timeout:g} s"
+    for line in completed.stdout.splitlines():
+        try:
+            message = json.loads(line)
+        except json.JSONDecodeError:
+            continue
+        if isinstance(message, dict) and message.get("event") == "models":
+            return message["models"], ""
+    return None, f"listing the models {_ended(completed.returncode)}{_tail(completed.stderr)}"
+
+
+def discover(names: Sequence[str] = ()) -> list[Target]:
+    """Return what to check: ``names``, or every installed model; broken plugins included as failures.
+
+    The plugins are loaded in a worker too, so one whose import crashes its process is reported
+    rather than ending ``cdadt check``; if that happens, each entry point is listed on its own
+    to find which.
+    """
+    records, why = _list()
+    if records is None:
+        records = []
+        for entry_point in {ep.value: ep for ep in metadata.entry_points(group="cdadt")}.values():
+            found, problem = _list(entry_point.value)
+            if found is None:
+                dist = getattr(entry_point, "dist", None)
+                records.append(
+                    {
+                        "model_name": None,
+                        "distribution": dist.metadata["Name"] if dist is not None else "<unknown>",
+                        "status": "broken",
+                        "error": problem or why,
+                        "entry_point": f"{entry_point.name} = {entry_point.value}",
+                        "entry_point_value": entry_point.value,
+                    }
+                )
+            else:
+                records.extend(found)
+    targets = []
+    for record in records:
+        label = record["model_name"] or f"({record['entry_point']})"
+        if names and record["model_name"] not in names:
+            continue
+        error = None if record["status"] == "ok" else record["error"]
+        targets.append(Target(label, record["distribution"], record["entry_point_value"], error))
+    installed = sorted({r["model_name"] for r in records if r["model_name"] and r["status"] == "ok"})
+    for name in names:
+        if not any(r["model_name"] == name for r in records):
+            listed = ", ".join(installed) or "none"
+            targets.append(Target(name, "", None, f"no installed loads model is named {name!r}; installed: {listed}"))
+    return targets
+
+
+def _ended(returncode: int) -> str:
+    if returncode < 0:
+        try:
+            name = signal.Signals(-returncode).name
+        except ValueError:
+            name = f"signal {-returncode}"
+        return f"was killed by {name} (signal {-returncode})"
+    return f"exited with code {returncode} before finishing"
+
+
+def _tail(stderr: str, lines: int = 6) -> str:
+    kept = [line for line in stderr.strip().splitlines() if line.strip()][-lines:]
+    return ("; last output: " + " | ".join(kept)) if kept else ""
+
+
+def _run_one(target: Target, events: queue.Queue[Event], timeout: float) -> ModelRun:
+    """Run one model's worker, forwarding its progress; never raises."""
+    run = ModelRun(target.model, target.distribution)
+    if target.load_error is not None:
+        run = _load_failure(target)
+        events.put(("finished", target.model, run))
+        return run
+    command = [*_WORKER, target.model] + ([] if target.entry_point is None else ["--entry-point", target.entry_point])
+    start = time.perf_counter()
+    current, finished, timed_out = None, False, threading.Event()
+    with tempfile.TemporaryFile(mode="w+") as stderr:
+        process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=stderr, text=True, stdin=subprocess.DEVNULL)
+
+        def kill() -> None:
+            timed_out.set()
+            process.kill()
+
+        watchdog = threading.Timer(timeout, kill)
+        watchdog.start()
+        try:
+            assert process.stdout is not None
+            for line in process.stdout:
+                try:
+                    message = json.loads(line)
+                except json.JSONDecodeError:
+                    continue
+                kind = message.pop("event", None)
+                if kind == "start":
+                    current = message["check"]
+                    events.put(("start", target.model, current))
+                elif kind == "result":
+                    result = CheckResult(**message)
+                    run.results.append(result)
+                    events.put(("result", target.model, result))
+                    current = None
+                elif kind == "load_error":
+                    run.results.append(CheckResult("load", "error", message["message"], 0.0))
+                elif kind == "done":
+                    finished = True
+            returncode = process.wait()
+        finally:
+            watchdog.cancel()
+        stderr.seek(0)
+        output = stderr.read()
+    run.seconds = time.perf_counter() - start
+    if not finished and not any(r.check == "load" for r in run.results):
+        if timed_out.is_set():
+            why = f"did not finish within {timeout:g} s and was stopped"
+        else:
+            why = _ended(returncode)
+        during = f" during check {current!r}" if current else ""
+        result = CheckResult(current or "process", "error", f"the worker process {why}{during}{_tail(output)}", 0.0)
+        run.results.append(result)
+        events.put(("result", target.model, result))
+    events.put(("finished", target.model, run))
+    return run
+
+
+def run_isolated(
+    targets: Sequence[Target],
+    jobs: int = 1,
+    on_event: Callable[[Event], None] | None = None,
+    timeout: float = 3600.0,
+) -> list[ModelRun]:
+    """Check every target in its own process, ``jobs`` at a time, in the order given.
+
+    Parameters
+    ----------
+    targets : sequence of Target
+        From :func:`discover`.
+    jobs : int
+        How many worker processes run at once.
+    on_event : callable, optional
+        Called in the calling thread with every progress event.
+    timeout : float
+        Seconds one model may take before its process is killed and reported.
+    """
+    events: queue.Queue[Event] = queue.Queue()
+    with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
+        futures = [pool.submit(_run_one, target, events, timeout) for target in targets]
+        remaining = len(futures)
+        while remaining:
+            event = events.get()
+            if event[0] == "finished":
+                remaining -= 1
+            if on_event is not None:
+                on_event(event)
+        return [future.result() for future in futures]
