@@ -256,6 +256,7 @@ BAD_WINGS = {
     "negative Cref": {"Cref": -4.0},
     "Bref = inf": {"Bref": np.inf},
     "NaN sweep": {"xles": [0.0, np.nan]},
+    "sweep near 90 deg": {"xles": [0.0, 1e5]},
     "NaN XYZref": {"XYZref": [np.nan, 0.0, 0.0]},
     "XYZref wrong size": {"XYZref": [1.0, 0.0]},
     "XYZref off the symmetry plane": {"XYZref": [3.0, 2.0, 0.0]},

@@ -84,6 +84,10 @@ MAX_VORTICES = 2000
 # a guard against nonsense (NaN, radians passed as degrees twice, ...).
 _ALPHA_MAX_DEG = 30.0
 
+# Leading-edge sweep guard. The lattice stays smooth to ~89 deg on the B738 planform but
+# returns nonsense (negative lift) near 90; 80 deg is far beyond any transport wing.
+_SWEEP_MAX_DEG = 80.0
+
 # Residual tolerance for the coefficients that must vanish in symmetric flight.
 _SYMMETRY_TOL = 1e-9
 
@@ -180,7 +184,8 @@ class HalfWing:
         Leading-edge coordinates of root and tip section [m]. The wing is mirrored
         about y = 0, so ``0 <= yles[0] < yles[1]``.
     chords : array_like, shape (2,)
-        Root and tip chord [m], finite and > 0.
+        Root and tip chord [m], finite and > 0. The leading-edge sweep implied by
+        ``xles`` and ``yles`` must be within +-80 deg.
     Sref, Cref, Bref : float
         Reference area (full wing), chord and span (full span), all > 0.
     XYZref : array_like, shape (3,)
@@ -222,6 +227,9 @@ class HalfWing:
             raise LatticeInputError(f"root yles must be >= 0 (y-symmetry plane), got {self.yles[0]}")
         if not self.yles[1] - self.yles[0] > 0.0:
             raise LatticeInputError(f"semi-span yles[1] - yles[0] must be > 0, got {self.yles.tolist()}")
+        sweep = np.degrees(np.arctan2(self.xles[1] - self.xles[0], self.yles[1] - self.yles[0]))
+        if abs(sweep) > _SWEEP_MAX_DEG:
+            raise LatticeInputError(f"leading-edge sweep {sweep:.2f} deg exceeds +-{_SWEEP_MAX_DEG} deg")
         key = np.concatenate(
             [self.xles, self.yles, self.zles, self.chords, [self.Sref, self.Cref, self.Bref], self.XYZref]
         )
