@@ -1,0 +1,124 @@
+"""``cdadt check`` end to end: real worker processes, a third-party distribution, crashes reported."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+THIRD_PARTY = """
+import os
+import signal
+
+from cdadt import hookimpl
+from cdadt_polar import PolarLoads
+
+
+class ThirdPartyPolar(PolarLoads):
+    model_name = "third_party_polar"
+
+
+class Segfaults(PolarLoads):
+    model_name = "third_party_segfault"
+
+    def coefficients(self, condition, planform):
+        os.kill(os.getpid(), signal.SIGSEGV)
+
+
+class ExitsQuietly(PolarLoads):
+    model_name = "third_party_exit"
+
+    def coefficients(self, condition, planform):
+        os._exit(0)
+
+
+@hookimpl
+def cdadt_models():
+    return [ThirdPartyPolar, Segfaults, ExitsQuietly]
+"""
+
+OVER_DECLARED = """
+from cdadt import hookimpl
+from cdadt_polar import PolarLoads
+
+
+class SweepClaimed(PolarLoads):
+    model_name = "sweep_claimed"
+    DRAG_DEPENDS_ON = (*PolarLoads.DRAG_DEPENDS_ON, "sweep")
+
+
+@hookimpl
+def cdadt_models():
+    return [SweepClaimed]
+"""
+
+
+def cdadt(*args, path=None):
+    env = dict(os.environ)
+    if path is not None:
+        env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(path), env.get("PYTHONPATH", "")]))
+    return subprocess.run(
+        [sys.executable, "-m", "cdadt", "check", *args], capture_output=True, text=True, env=env, check=False
+    )
+
+
+def test_check_parabolic_polar_json_passes_with_the_documented_shape():
+    completed = cdadt("parabolic_polar", "--json")
+    assert completed.returncode == 0, completed.stdout + completed.stderr
+    document = json.loads(completed.stdout)
+    assert set(document) == {"checks_run", "models"}
+    (model,) = document["models"]
+    assert set(model) == {"model", "distribution", "passed", "checks"}
+    assert (model["model"], model["distribution"], model["passed"]) == ("parabolic_polar", "cdadt-polar", True)
+    assert document["checks_run"] == len(model["checks"]) >= 16
+    for check in model["checks"]:
+        assert set(check) == {"check", "status", "message", "seconds"}
+        assert check["status"] == "passed" and isinstance(check["seconds"], float)
+
+
+def test_crashing_models_are_reported_and_the_others_still_run(make_distribution):
+    path = make_distribution(
+        "third-party-models",
+        "1.0",
+        {"models": "third_party_models", "broken": "missing_module_of_a_broken_plugin"},
+        {"third_party_models": THIRD_PARTY},
+    )
+    completed = cdadt("--json", "--jobs", "2", path=path)
+    assert completed.returncode == 1, completed.stderr
+    document = json.loads(completed.stdout)
+    models = {entry["model"]: entry for entry in document["models"]}
+    assert models["parabolic_polar"]["passed"] and models["third_party_polar"]["passed"]
+    assert models["third_party_polar"]["distribution"] == "third-party-models"
+
+    def failure(name):
+        entry = models[name]
+        assert not entry["passed"]
+        return " ".join(c["message"] for c in entry["checks"] if c["status"] == "error")
+
+    assert "was killed by SIGSEGV (signal 11)" in failure("third_party_segfault")
+    assert "exited with code 0 before finishing" in failure("third_party_exit")
+    (broken,) = [entry for name, entry in models.items() if name.startswith("(")]
+    assert "ModuleNotFoundError" in failure(broken["model"])
+    assert document["checks_run"] == sum(len(entry["checks"]) for entry in document["models"])
+
+
+def test_warnings_fail_only_with_strict_and_the_summary_is_a_table(make_distribution):
+    path = make_distribution("sweep-claimed", "1.0", {"models": "sweep_claimed"}, {"sweep_claimed": OVER_DECLARED})
+    relaxed = cdadt("sweep_claimed", path=path)
+    assert relaxed.returncode == 0, relaxed.stdout + relaxed.stderr
+    assert "sweep_claimed: sparsity [warning]" in relaxed.stdout
+    assert relaxed.stdout.splitlines()[0].split() == [
+        "model", "distribution", "passed", "failed", "warning", "skipped", "error", "seconds", "verdict"
+    ]  # fmt: skip
+    assert "[1/1] sweep_claimed: passed" in relaxed.stderr  # progress lines when stderr is not a terminal
+    strict = cdadt("sweep_claimed", "--strict", "--json", path=path)
+    assert strict.returncode == 1
+    assert json.loads(strict.stdout)["models"][0]["passed"] is False
+
+
+def test_an_unknown_model_is_a_failed_model():
+    completed = cdadt("no_such_model", "--json")
+    assert completed.returncode == 1
+    (entry,) = json.loads(completed.stdout)["models"]
+    assert "no installed loads model is named 'no_such_model'" in entry["checks"][0]["message"]
