@@ -24,6 +24,7 @@ from cdadt.conformance.panel import (
     panel_wings,
 )
 from cdadt.models import AerodynamicLoads
+from cdadt.models.contract import contract_problems
 
 __all__ = ["ADAPTER_NODES", "ADAPTER_RTOL", "check_adapter_partials", "partials_problems"]
 
@@ -89,6 +90,10 @@ def check_adapter_partials(model: type[AerodynamicLoads]) -> None:
         from cdadt.adapter.partials_check import DYNAMIC_PRESSURE, GRADIENT_INPUTS, compare_drag_partials
     except ImportError as exc:
         raise CheckSkipped(f"the OpenMDAO adapter is not importable: {exc}") from exc
+    problems = contract_problems(model)
+    if problems:
+        # The component refuses such a class outright; the contract checks report why.
+        raise CheckSkipped(f"the adapter refuses this class ({'; '.join(problems)}), judged by the contract checks")
     wing = next(panel_wings())
     condition = panel_condition()[1 : 1 + ADAPTER_NODES]
     # A model that returns malformed results would fail here for reasons other checks own.

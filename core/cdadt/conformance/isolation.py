@@ -139,8 +139,16 @@ def _ended(returncode: int) -> str:
     return f"exited with code {returncode} before finishing"
 
 
-def _tail(stderr: str, lines: int = 6) -> str:
-    kept = [line for line in stderr.strip().splitlines() if line.strip()][-lines:]
+def _tail(stderr: str, lines: int = 3) -> str:
+    """Return where a crashed worker was (faulthandler's innermost frames) or its last output lines."""
+    text = stderr.splitlines()
+    for index, line in enumerate(text):
+        if "most recent call first" in line:
+            following = text[index + 1 : index + 1 + lines]
+            frames = [frame.strip() for frame in following if frame.strip().startswith("File")]
+            if frames:
+                return "; innermost frames: " + " <- ".join(frames)
+    kept = [line.strip() for line in text if line.strip()][-lines:]
     return ("; last output: " + " | ".join(kept)) if kept else ""
 
 
