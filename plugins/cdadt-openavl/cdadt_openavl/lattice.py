@@ -27,13 +27,16 @@ is exact; the near-field CL differs by ~0.3 % and its CD is not exactly quadrati
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
+import sys
+import tempfile
 import threading
 import warnings
 import weakref
 from collections import OrderedDict
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
@@ -391,6 +394,25 @@ def _split_partials(jac: np.ndarray) -> Mapping[str, Mapping[str, Any]]:
 # --------------------------------------------------------------------------- engine
 
 
+@contextlib.contextmanager
+def _temp_dir_off_sys_path() -> Iterator[None]:
+    """Hide the temp directory from ``sys.path`` while optvl copies its library there.
+
+    optvl names each library copy after a fresh ``mkdtemp`` directory and refuses it ("tmp
+    directory collision") if that name is importable, which it always is when the temp
+    directory is on ``sys.path`` (a script or the working directory in /tmp).
+    """
+    temp = os.path.realpath(tempfile.gettempdir())
+    hidden = [(i, entry) for i, entry in enumerate(sys.path) if os.path.realpath(entry or os.getcwd()) == temp]
+    for i, _ in reversed(hidden):
+        del sys.path[i]
+    try:
+        yield
+    finally:
+        for i, entry in hidden:
+            sys.path.insert(i, entry)
+
+
 def _load_solver_class() -> type:
     """Import optvl lazily (1-2 s, ~200 MB), asking for unbuffered Fortran units."""
     # Only effective if libgfortran is not loaded yet (numpy's wheel loads one), hence
@@ -681,13 +703,14 @@ class LatticeEngine:
         }
         link_existed = os.path.lexists(_LIBS_LINK)
         try:
-            try:
-                solver = self._solver_cls(input_dict=config)
-            except ImportError:
-                # Another process removed the shared libgfortran link between MExt's
-                # check and its dlopen; MExt recreates it on a second attempt.
-                link_existed = os.path.lexists(_LIBS_LINK)
-                solver = self._solver_cls(input_dict=config)
+            with _temp_dir_off_sys_path():
+                try:
+                    solver = self._solver_cls(input_dict=config)
+                except ImportError:
+                    # Another process removed the shared libgfortran link between MExt's
+                    # check and its dlopen; MExt recreates it on a second attempt.
+                    link_existed = os.path.lexists(_LIBS_LINK)
+                    solver = self._solver_cls(input_dict=config)
         except (ImportError, OSError, ValueError, TypeError, KeyError) as exc:
             raise LatticeError(f"could not build the optvl solver: {exc}") from exc
         # A new library copy may have brought its own libgfortran: refresh the flushers.

@@ -1,0 +1,250 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+r"""Vortex-lattice loads: the case file's wing solved by AVL (through optvl), with exact derivatives.
+
+For each geometry and Mach sample the lattice is solved at three angles; the Trefftz-plane pair
+gives the induced-drag polar exactly (the lattice is linear in circulation):
+
+.. math:: C_D = C_{D_0} + C_{D,min} + k\,(C_L - C_{L,minD})^2
+
+Between Mach samples the polar coefficients are interpolated with a natural cubic spline in the
+Prandtl-Glauert factor :math:`1/\sqrt{1-M^2}` (C2), and the Mach derivative reported is the
+spline's, so it is the exact derivative of the reported drag. Planform derivatives come from
+optvl's adjoint with respect to section chords, leading edges and reference data, chained
+through :meth:`~cdadt.models.TrapezoidalPlanform.geometry` differentiated by ``jax.jacfwd``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from typing import Any, ClassVar
+
+import numpy as np
+from cdadt.models import AeroCoefficients, AerodynamicLoads, FlightCondition, LoadsError, Planform, TrapezoidalPlanform
+from cdadt.models.validation import finite_vector
+from numpy.typing import ArrayLike
+
+from cdadt_openavl import lattice
+from cdadt_openavl.lattice import HalfWing, LatticeEngine, LatticeError, Polar
+
+__all__ = ["LatticeWorkspace", "OpenAVLLoads"]
+
+_POLAR_TERMS = ("CDmin", "k", "CLminD", "Cm0", "dCm_dCL")
+_PLANFORM_NAMES = ("area", "AR", "sweep", "taper")
+# Engine inputs in the order of lattice.INPUT_NAMES, less Mach (a flight-condition input).
+_GEOMETRY_INPUTS = tuple(name for name in lattice.INPUT_NAMES if name != "mach")
+
+
+def lattice_inputs(area: Any, aspect_ratio: Any, sweep: Any, taper: Any, arrays: Any = np) -> dict[str, Any]:
+    """Return the half wing's engine inputs from the four planform numbers, in ``arrays``.
+
+    The one place the planform becomes a lattice: evaluated with numpy for the solve and with
+    ``jax.numpy`` for its Jacobian. Reference area, span and mean aerodynamic chord are the
+    planform's own; the moment reference is the quarter point of the mean aerodynamic chord.
+    """
+    g = TrapezoidalPlanform.geometry(area, aspect_ratio, sweep, taper, arrays=arrays)
+    zero = 0.0 * g["span"]
+    return {
+        "xles": arrays.stack([zero, g["tip_leading_edge"]]),
+        "yles": arrays.stack([zero, g["semi_span"]]),
+        "zles": arrays.stack([zero, zero]),
+        "chords": arrays.stack([g["root_chord"], g["tip_chord"]]),
+        "Sref": area + zero,
+        "Cref": g["mean_aerodynamic_chord"],
+        "Bref": g["span"],
+        "XYZref": arrays.stack([g["mac_leading_edge"] + 0.25 * g["mean_aerodynamic_chord"], zero, zero]),
+    }
+
+
+def _chain(partials: Mapping[str, Any], jacobian: Mapping[str, np.ndarray]) -> np.ndarray:
+    """Return d(polar term)/d(area, AR, sweep, taper) from its engine partials and the geometry Jacobian."""
+    return sum(
+        (
+            np.tensordot(np.asarray(partials[name]), jacobian[name], axes=np.ndim(partials[name]))
+            for name in _GEOMETRY_INPUTS
+        ),
+        np.zeros(len(_PLANFORM_NAMES)),
+    )
+
+
+class LatticeWorkspace:
+    """The study-owned store of the vortex-lattice model.
+
+    Holds one :class:`~cdadt_openavl.lattice.LatticeEngine` — one reusable optvl solver per
+    lattice density, updated in place, and the solved polars keyed by geometry, Mach sample and
+    density — plus the compiled planform-to-lattice Jacobian. Create one per study with
+    :meth:`OpenAVLLoads.new_workspace` and hand it to every build.
+    """
+
+    def __init__(self, cache_size: int = 256) -> None:
+        self.engine = LatticeEngine(cache_size=cache_size)
+        self._geometry_jacobian: Callable[..., Any] | None = None
+
+    def geometry_jacobian(self, planform: TrapezoidalPlanform) -> dict[str, np.ndarray]:
+        """Return d(engine input)/d(area, AR, sweep, taper), each of shape ``input.shape + (4,)``."""
+        import jax
+        from jax.experimental import enable_x64
+
+        with enable_x64():
+            if self._geometry_jacobian is None:
+
+                def inputs(p: Any) -> dict[str, Any]:
+                    return lattice_inputs(p[0], p[1], p[2], p[3], arrays=jax.numpy)
+
+                self._geometry_jacobian = jax.jit(jax.jacfwd(inputs))
+            jacobian = self._geometry_jacobian(jax.numpy.asarray(planform.key, dtype=jax.numpy.float64))
+            return {name: np.asarray(value, dtype=float) for name, value in jacobian.items()}
+
+    def close(self) -> None:
+        """Release the solvers' temporary files now rather than at exit."""
+        self.engine.close()
+
+
+class OpenAVLLoads(AerodynamicLoads):
+    """Induced drag from an AVL vortex lattice of the trapezoidal wing, plus the case's CD0.
+
+    The span efficiency comes from the lattice, so the ``e`` offered to :meth:`build` is not
+    read and its gradient is exactly zero. Compressibility (Prandtl-Glauert) makes the drag move
+    with Mach, which is declared and differentiated.
+
+    Options
+    -------
+    chordwise_panels, spanwise_panels : int
+        Vortices per half wing, chordwise (cosine spacing) and spanwise (cosine). Default 6 x 20;
+        the product is capped at :data:`~cdadt_openavl.lattice.MAX_VORTICES`.
+    mach_samples : tuple of float
+        Mach numbers the lattice is solved at, strictly increasing within
+        ``[0, MACH_MAX]``; flight Mach numbers must lie within them.
+    """
+
+    model_name: ClassVar[str] = "vortex_lattice"
+    DRAG_DEPENDS_ON: ClassVar[tuple[str, ...]] = ("CL", "CD0", "area", "AR", "sweep", "taper", "mach")
+    OPTIONS: ClassVar[Mapping[str, Any]] = {
+        "chordwise_panels": lattice.DEFAULT_NCHORD,
+        "spanwise_panels": lattice.DEFAULT_NSPAN,
+        "mach_samples": (0.0, 0.3, 0.5, 0.65, 0.75, 0.82, 0.9),
+    }
+
+    def __init__(self, zero_lift_drag: ArrayLike, workspace: LatticeWorkspace) -> None:
+        self._zero_lift_drag = finite_vector("zero_lift_drag", zero_lift_drag, LoadsError)
+        self._workspace = workspace
+
+    @classmethod
+    def check_options(cls, options: Mapping[str, Any]) -> None:
+        """Refuse panel counts and Mach samples the lattice cannot honour, before any solve."""
+        try:
+            lattice._check_density(options["chordwise_panels"], options["spanwise_panels"])
+            lattice.mach_weights(options["mach_samples"], 0.0)
+        except LatticeError as exc:
+            raise LoadsError(f"{cls.model_name}: {exc}") from None
+        samples = options["mach_samples"]
+        if samples[0] < 0.0 or samples[-1] > lattice.MACH_MAX:
+            raise LoadsError(f"{cls.model_name}: mach_samples must lie in [0, {lattice.MACH_MAX}], got {samples}")
+
+    @classmethod
+    def new_workspace(cls) -> LatticeWorkspace:
+        """Return a fresh store: reusable solvers and solved polars for one study."""
+        return LatticeWorkspace()
+
+    @classmethod
+    def build(
+        cls,
+        *,
+        planform: Planform,
+        span_efficiency: float,
+        zero_lift_drag: object,
+        workspace: object = None,
+    ) -> OpenAVLLoads:
+        """Build from CD0 and the study's workspace; ``span_efficiency`` is the lattice's own.
+
+        With ``workspace=None`` a private store is made, which costs a new solver (memory optvl
+        never frees): a study should pass :meth:`new_workspace`'s.
+        """
+        if workspace is None:
+            workspace = cls.new_workspace()
+        elif not isinstance(workspace, LatticeWorkspace):
+            raise LoadsError(
+                f"{cls.model_name} needs the workspace from its own new_workspace(), got {type(workspace).__name__}"
+            )
+        return cls(zero_lift_drag, workspace)  # type: ignore[arg-type]
+
+    @property
+    def workspace(self) -> LatticeWorkspace:
+        """The store this model solves in (the one it was built with)."""
+        return self._workspace
+
+    # -- evaluation ------------------------------------------------------------------------
+
+    def _samples(self, planform: Planform, derivatives: bool) -> list[Polar]:
+        """Solve (or recall) the polar at every Mach sample for this planform."""
+        if not isinstance(planform, TrapezoidalPlanform):
+            raise LoadsError(f"{self.model_name} builds its lattice from a TrapezoidalPlanform, got {planform!r}")
+        options = self.options
+        try:
+            wing = HalfWing(**lattice_inputs(*planform.key))
+            solve = self._workspace.engine.solve_with_derivatives if derivatives else self._workspace.engine.solve
+            return [
+                solve(wing, mach, options["chordwise_panels"], options["spanwise_panels"])
+                for mach in options["mach_samples"]
+            ]
+        except LatticeError as exc:
+            raise LoadsError(f"{self.model_name}: {exc}") from None
+
+    def _weights(self, condition: FlightCondition) -> tuple[np.ndarray, np.ndarray]:
+        samples = self.options["mach_samples"]
+        mach = condition.mach
+        outside = (mach < samples[0]) | (mach > samples[-1])
+        if outside.any():
+            raise LoadsError(
+                f"{self.model_name}: Mach {mach[outside][0]!r} is outside the solved range "
+                f"[{samples[0]}, {samples[-1]}] (set the option mach_samples to cover it)"
+            )
+        return lattice.mach_weights(samples, mach)
+
+    def _cd0(self, condition: FlightCondition) -> np.ndarray:
+        n, cd0 = len(condition), self._zero_lift_drag
+        if len(cd0) not in (1, n):
+            raise LoadsError(f"zero_lift_drag has {len(cd0)} values for a condition of {n} points")
+        return np.broadcast_to(cd0, (n,))
+
+    @staticmethod
+    def _terms(polars: list[Polar], weights: np.ndarray) -> dict[str, np.ndarray]:
+        """Interpolate each polar coefficient to the flight points with the spline weights."""
+        return {term: weights @ np.array([getattr(p, term) for p in polars]) for term in _POLAR_TERMS}
+
+    def coefficients(self, condition: FlightCondition, planform: Planform) -> AeroCoefficients:
+        """Return the six coefficients: CD with CD0 added, Cm about the quarter MAC, no lateral loads."""
+        cd0 = self._cd0(condition)
+        weights, _ = self._weights(condition)
+        terms = self._terms(self._samples(planform, derivatives=False), weights)
+        cl = condition.CL
+        cd = cd0 + terms["CDmin"] + terms["k"] * (cl - terms["CLminD"]) ** 2
+        return AeroCoefficients(CL=cl, CD=cd, Cm=terms["Cm0"] + terms["dCm_dCL"] * cl)
+
+    def drag_gradients(self, condition: FlightCondition, planform: Planform) -> dict[str, np.ndarray]:
+        """Return the exact derivatives of CD: lattice adjoint, planform Jacobian and Mach spline."""
+        self._cd0(condition)
+        weights, d_weights = self._weights(condition)
+        polars = self._samples(planform, derivatives=True)
+        terms = self._terms(polars, weights)
+        cl = condition.CL
+        offset = cl - terms["CLminD"]
+        # dCD/d(CDmin, k, CLminD) at every flight point
+        sensitivity = {"CDmin": np.ones_like(cl), "k": offset**2, "CLminD": -2.0 * terms["k"] * offset}
+
+        mach_slopes = self._terms(polars, d_weights)
+        gradients = {
+            "CL": 2.0 * terms["k"] * offset,
+            "CD0": np.ones_like(cl),
+            "e": np.zeros_like(cl),
+            "mach": sum(sensitivity[t] * mach_slopes[t] for t in sensitivity),
+        }
+
+        jacobian = self._workspace.geometry_jacobian(planform)  # type: ignore[arg-type]
+        planform_total = np.zeros((len(cl), len(_PLANFORM_NAMES)))
+        for term, weight in sensitivity.items():
+            # d term / d planform at each Mach sample: engine partials chained through the geometry
+            per_sample = np.array([_chain(polar.partials[term], jacobian) for polar in polars])
+            planform_total += weight[:, None] * (weights @ per_sample)
+        for column, name in enumerate(_PLANFORM_NAMES):
+            gradients[name] = planform_total[:, column]
+        return gradients
