@@ -84,10 +84,14 @@ def test_crashing_models_are_reported_and_the_others_still_run(make_distribution
         {"models": "third_party_models", "broken": "missing_module_of_a_broken_plugin"},
         {"third_party_models": THIRD_PARTY},
     )
-    completed = cdadt("--json", "--jobs", "2", path=path)
+    # Named rather than all installed, so the run does not depend on which other models exist;
+    # "third_party_missing" is the model the broken plugin would have provided.
+    named = ["parabolic_polar", "third_party_polar", "third_party_segfault", "third_party_exit", "third_party_missing"]
+    completed = cdadt(*named, "--json", "--jobs", "2", path=path)
     assert completed.returncode == 1, completed.stderr
     document = json.loads(completed.stdout)
     models = {entry["model"]: entry for entry in document["models"]}
+    assert set(models) == {*named[:-1], "third_party_missing", "(broken = missing_module_of_a_broken_plugin)"}
     assert models["parabolic_polar"]["passed"] and models["third_party_polar"]["passed"]
     assert models["third_party_polar"]["distribution"] == "third-party-models"
 
@@ -98,8 +102,8 @@ def test_crashing_models_are_reported_and_the_others_still_run(make_distribution
 
     assert "was killed by SIGSEGV (signal 11)" in failure("third_party_segfault")
     assert "exited with code 0 before finishing" in failure("third_party_exit")
-    (broken,) = [entry for name, entry in models.items() if name.startswith("(")]
-    assert "ModuleNotFoundError" in failure(broken["model"])
+    assert "1 plugin(s) failed to load" in failure("third_party_missing")
+    assert "ModuleNotFoundError" in failure("(broken = missing_module_of_a_broken_plugin)")
     assert document["checks_run"] == sum(len(entry["checks"]) for entry in document["models"])
 
 

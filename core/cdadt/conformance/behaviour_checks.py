@@ -80,7 +80,7 @@ def _held_stores(built: AerodynamicLoads, given: object) -> list[str]:
     attributes: dict[str, Any] = dict(getattr(built, "__dict__", {}))
     for klass in type(built).__mro__:
         for slot in getattr(klass, "__slots__", ()):
-            if isinstance(slot, str) and hasattr(built, slot):
+            if isinstance(slot, str) and not slot.startswith("__") and hasattr(built, slot):
                 attributes.setdefault(slot, getattr(built, slot))
     by_type = type(given) not in _BUILTIN_CONTAINERS
     held = []

@@ -91,6 +91,9 @@ def _list(entry_point: str | None = None, timeout: float = 300.0) -> tuple[list[
 def discover(names: Sequence[str] = ()) -> list[Target]:
     """Return what to check: ``names``, or every installed model; broken plugins included as failures.
 
+    With ``names``, a plugin that failed to load (and so has no model name) is included only when
+    some name is not found, since it may be the plugin meant to provide it.
+
     The plugins are loaded in a worker too, so one whose import crashes its process is reported
     rather than ending ``cdadt check``; if that happens, each entry point is listed on its own
     to find which.
@@ -122,10 +125,17 @@ def discover(names: Sequence[str] = ()) -> list[Target]:
         error = None if record["status"] == "ok" else record["error"]
         targets.append(Target(label, record["distribution"], record["entry_point_value"], error))
     installed = sorted({r["model_name"] for r in records if r["model_name"] and r["status"] == "ok"})
-    for name in names:
-        if not any(r["model_name"] == name for r in records):
-            listed = ", ".join(installed) or "none"
-            targets.append(Target(name, "", None, f"no installed loads model is named {name!r}; installed: {listed}"))
+    missing = [name for name in names if not any(r["model_name"] == name for r in records)]
+    unnamed = [r for r in records if r["model_name"] is None]
+    for name in missing:
+        listed = ", ".join(installed) or "none"
+        hint = f"; {len(unnamed)} plugin(s) failed to load, reported below" if unnamed else ""
+        targets.append(Target(name, "", None, f"no installed loads model is named {name!r}; installed: {listed}{hint}"))
+    if missing:
+        # A plugin that failed to load may be the one meant to provide a missing name.
+        for record in unnamed:
+            label = f"({record['entry_point']})"
+            targets.append(Target(label, record["distribution"], record["entry_point_value"], record["error"]))
     return targets
 
 
