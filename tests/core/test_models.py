@@ -6,6 +6,7 @@ import sys
 
 import numpy as np
 import pytest
+
 from cdadt.models import (
     AeroCoefficients,
     AerodynamicLoads,

@@ -7,6 +7,7 @@ import sys
 from importlib import metadata
 
 import pytest
+
 from cdadt.plugins import PluginError, get_model, installed_models
 from cdadt_polar import PolarLoads
 

@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+
 from cdadt.models import FlightCondition, LoadsError, TrapezoidalPlanform
 from cdadt_polar import PolarLoads
 

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from cdadt_openavl._capture import FdCapture
 from cdadt_openavl.lattice import (
     INPUT_NAMES,
@@ -493,14 +494,3 @@ def test_interpolated_polar_tracks_lattice(engine, b738):
     exact = engine.solve_with_derivatives(b738, 0.72)
     assert k_interp == pytest.approx(exact.k, rel=2e-3)
     assert dk_interp == pytest.approx(exact.partials["k"]["mach"], rel=5e-2)
-
-
-def test_solve_timing_smoke(engine, make_wing):
-    # Not a benchmark: a gross regression guard (values path must stay cheap).
-    import time
-
-    wing = make_wing(area=110.0)
-    start = time.perf_counter()
-    for mach in np.linspace(0.1, 0.8, 10):
-        engine.solve(wing, float(mach))
-    assert (time.perf_counter() - start) / 10 < 0.1

@@ -19,10 +19,10 @@ from collections.abc import Callable, Mapping
 from typing import Any, ClassVar
 
 import numpy as np
-from cdadt.models import AeroCoefficients, AerodynamicLoads, FlightCondition, LoadsError, Planform, TrapezoidalPlanform
-from cdadt.models.validation import finite_vector
 from numpy.typing import ArrayLike
 
+from cdadt.models import AeroCoefficients, AerodynamicLoads, FlightCondition, LoadsError, Planform, TrapezoidalPlanform
+from cdadt.models.validation import finite_vector
 from cdadt_openavl import lattice
 from cdadt_openavl.lattice import HalfWing, LatticeEngine, LatticeError, Polar
 

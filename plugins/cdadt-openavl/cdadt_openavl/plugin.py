@@ -2,7 +2,6 @@
 """Entry point of cdadt-openavl: contributes :class:`~cdadt_openavl.loads.OpenAVLLoads`."""
 
 from cdadt import hookimpl
-
 from cdadt_openavl.loads import OpenAVLLoads
 
 

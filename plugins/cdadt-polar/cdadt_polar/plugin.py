@@ -1,7 +1,6 @@
 """Entry point of cdadt-polar: contributes :class:`~cdadt_polar.polar.PolarLoads`."""
 
 from cdadt import hookimpl
-
 from cdadt_polar.polar import PolarLoads
 
 

@@ -11,9 +11,10 @@ from __future__ import annotations
 from typing import ClassVar
 
 import numpy as np
+from numpy.typing import ArrayLike
+
 from cdadt.models import AeroCoefficients, AerodynamicLoads, FlightCondition, LoadsError, Planform
 from cdadt.models.validation import finite_vector, positive_float
-from numpy.typing import ArrayLike
 
 __all__ = ["PolarLoads"]
 

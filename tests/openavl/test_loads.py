@@ -1,0 +1,167 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""OpenAVLLoads (vortex_lattice): physics, exact derivatives, options, workspace and errors."""
+
+import math
+
+import numpy as np
+import pytest
+
+from cdadt.models import FlightCondition, LoadsError, TrapezoidalPlanform
+from cdadt.plugins import get_model
+from cdadt_openavl import LatticeWorkspace, OpenAVLLoads
+
+B738 = {"area": 124.6, "aspect_ratio": 9.45, "sweep": 25.0, "taper": 0.159}
+CONDITION = FlightCondition(CL=[0.1, 0.5, 0.8], mach=[0.05, 0.45, 0.78], dynamic_pressure=1e4)
+
+
+@pytest.fixture(scope="module")
+def workspace():
+    store = OpenAVLLoads.new_workspace()
+    yield store
+    store.close()
+
+
+def build(workspace, wing, zero_lift_drag=0.02, span_efficiency=0.8):
+    return OpenAVLLoads.build(
+        planform=wing, span_efficiency=span_efficiency, zero_lift_drag=zero_lift_drag, workspace=workspace
+    )
+
+
+def test_registered_under_its_name():
+    assert get_model("vortex_lattice") is OpenAVLLoads
+    assert OpenAVLLoads.DRAG_DEPENDS_ON == ("CL", "CD0", "area", "AR", "sweep", "taper", "mach")
+
+
+def test_b738_span_efficiency_and_moment(workspace):
+    wing = TrapezoidalPlanform(**B738)
+    coefficients = build(workspace, wing).coefficients(CONDITION, wing)
+    e = CONDITION.CL**2 / (math.pi * wing.aspect_ratio * (coefficients.CD - 0.02))
+    assert np.all((0.98 < e) & (e < 1.0))  # an untwisted flat-plate lattice is near-elliptic
+    assert np.all(np.diff(coefficients.Cm) < 0)  # nose-down with lift about the quarter MAC of a swept wing
+    assert not coefficients.lateral_directional
+
+
+def test_span_efficiency_offered_is_not_read(workspace):
+    wing = TrapezoidalPlanform(**B738)
+    cd = [build(workspace, wing, span_efficiency=e).coefficients(CONDITION, wing).CD for e in (0.5, 0.9)]
+    np.testing.assert_array_equal(cd[0], cd[1])
+    assert np.all(build(workspace, wing).drag_gradients(CONDITION, wing)["e"] == 0.0)
+
+
+@pytest.mark.parametrize(
+    "planform",
+    [
+        B738,
+        {"area": 30.0, "aspect_ratio": 5.0, "sweep": 0.0, "taper": 1.3},
+        {"area": 60.0, "aspect_ratio": 12.0, "sweep": 35.0, "taper": 0.3},
+    ],
+    ids=["b738", "inverse-taper", "swept-high-ar"],
+)
+def test_gradients_match_central_differences(workspace, planform):
+    wing = TrapezoidalPlanform(**planform)
+    cd0 = np.array([0.02, 0.021, 0.022])
+    gradients = build(workspace, wing, cd0).drag_gradients(CONDITION, wing)
+
+    def cd(condition=CONDITION, **change):
+        changed = TrapezoidalPlanform(**{**planform, **change})
+        return build(workspace, changed, cd0).coefficients(condition, changed).CD
+
+    for name, key in {"area": "area", "AR": "aspect_ratio", "sweep": "sweep", "taper": "taper"}.items():
+        h = 1e-5 * max(1.0, planform[key])
+        fd = (cd(**{key: planform[key] + h}) - cd(**{key: planform[key] - h})) / (2 * h)
+        np.testing.assert_allclose(gradients[name], fd, rtol=2e-6, atol=1e-11, err_msg=name)
+    for name in ("CL", "mach"):
+        attribute = "CL" if name == "CL" else "mach"
+        h = 1e-6
+        plus = CONDITION.replace(**{attribute: getattr(CONDITION, attribute) + h})
+        minus = CONDITION.replace(**{attribute: getattr(CONDITION, attribute) - h})
+        np.testing.assert_allclose(gradients[name], (cd(plus) - cd(minus)) / (2 * h), rtol=1e-6, atol=1e-11)
+    np.testing.assert_array_equal(gradients["CD0"], np.ones(3))
+
+
+def test_drag_at_fixed_aspect_ratio_is_scale_invariant(workspace):
+    # Induced CD of a lattice depends on shape, not size: the area gradient is zero to round-off.
+    small, large = TrapezoidalPlanform(**{**B738, "area": 50.0}), TrapezoidalPlanform(**B738)
+    np.testing.assert_allclose(
+        build(workspace, small).coefficients(CONDITION, small).CD,
+        build(workspace, large).coefficients(CONDITION, large).CD,
+        rtol=1e-12,
+    )
+
+
+def test_mach_outside_the_samples_is_a_loads_error(workspace):
+    wing = TrapezoidalPlanform(**B738)
+    with pytest.raises(LoadsError, match=r"Mach 0.95 is outside the solved range \[0.0, 0.9\]"):
+        build(workspace, wing).coefficients(FlightCondition(CL=0.5, mach=0.95), wing)
+    narrow = OpenAVLLoads.configured(mach_samples=(0.2, 0.5))
+    with pytest.raises(LoadsError, match="outside the solved range"):
+        narrow.build(planform=wing, span_efficiency=0.8, zero_lift_drag=0.02, workspace=workspace).coefficients(
+            FlightCondition(CL=0.5, mach=0.1), wing
+        )
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        ({"chordwise_panels": 0}, "nchord must be >= 1"),
+        ({"spanwise_panels": 501}, "exceeds optvl's strip limit"),
+        ({"chordwise_panels": 26, "spanwise_panels": 200}, "exceeds the cap of 2000 vortices"),
+        ({"mach_samples": (0.5, 0.3)}, "strictly increasing"),
+        ({"mach_samples": (0.0, 0.5, 0.95)}, r"mach_samples must lie in \[0, 0.9\]"),
+        ({"spanwise_panels": 2.5}, "must be an integer"),
+    ],
+)
+def test_bad_options_are_refused_before_any_solve(options, message):
+    with pytest.raises(LoadsError, match=message):
+        OpenAVLLoads.configured(**options)
+
+
+def test_options_change_the_lattice(workspace):
+    wing = TrapezoidalPlanform(**B738)
+    coarse = OpenAVLLoads.configured(chordwise_panels=2, spanwise_panels=8)
+    cd_default = build(workspace, wing).coefficients(CONDITION, wing).CD
+    cd_coarse = coarse.build(planform=wing, span_efficiency=0.8, zero_lift_drag=0.02, workspace=workspace)
+    assert not np.array_equal(cd_coarse.coefficients(CONDITION, wing).CD, cd_default)
+    assert (2, 8) in workspace.engine.densities and (6, 20) in workspace.engine.densities
+
+
+def test_workspace_is_kept_and_a_foreign_one_refused(workspace):
+    wing = TrapezoidalPlanform(**B738)
+    assert build(workspace, wing).workspace is workspace
+    assert isinstance(build(None, wing).workspace, LatticeWorkspace)
+    with pytest.raises(LoadsError, match="needs the workspace from its own new_workspace"):
+        build({"polars": {}}, wing)
+
+
+def _rss_mb():
+    with open("/proc/self/status") as status:
+        for line in status:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024
+    raise RuntimeError("no VmRSS")
+
+
+def test_memory_stays_flat_over_500_geometry_changes():
+    model = OpenAVLLoads.configured(mach_samples=(0.0, 0.8))
+    workspace = model.new_workspace()
+    rng = np.random.default_rng(3)
+    condition = FlightCondition(CL=[0.3, 0.6], mach=[0.2, 0.7])
+
+    def step(i):
+        wing = TrapezoidalPlanform(
+            100 + 40 * rng.random(), 7 + 4 * rng.random(), 30 * rng.random(), 0.15 + 0.3 * rng.random()
+        )
+        loads = model.build(planform=wing, span_efficiency=0.8, zero_lift_drag=0.02, workspace=workspace)
+        loads.coefficients(condition, wing)
+        if i % 50 == 0:
+            loads.drag_gradients(condition, wing)
+
+    for i in range(5):
+        step(i)  # imports, the solver, JAX's compiled Jacobian
+    start = _rss_mb()
+    for i in range(500):
+        step(i)
+    growth = _rss_mb() - start
+    assert workspace.engine.densities == ((6, 20),)
+    assert growth < 50.0, f"resident memory grew {growth:.1f} MB over 500 geometries"
+    workspace.close()
