@@ -174,7 +174,7 @@ class AerodynamicLoadsComp(om.ExplicitComponent):
                 f"{self.msginfo}: a loads model is real-valued and cannot be complex-stepped; "
                 "check its partials with method='fd'"
             )
-        snapshot = np.concatenate([np.ravel(inputs[name]) for name in self._input_names()])
+        snapshot = inputs.asarray(copy=True)
         last = self._last
         if last is not None and np.array_equal(last.inputs, snapshot):
             return last
@@ -232,13 +232,6 @@ class AerodynamicLoadsComp(om.ExplicitComponent):
                 raise LoadsError(f"{model_name}.drag_gradients[{name!r}] is not finite: {value!r}")
             gradients[name] = np.broadcast_to(value, (nn,))
         return gradients
-
-    def _input_names(self) -> tuple[str, ...]:
-        return (
-            *(name for name, _ in NODE_INPUTS.values()),
-            DYNAMIC_PRESSURE,
-            *(name for name, _ in WING_INPUTS.values()),
-        )
 
 
 def _check_model(name: str, value: Any) -> None:
