@@ -10,7 +10,12 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import math
 import sys
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from cdadt.adapter import StudyResult
 
 NOT_CONVERGED = 3
 """Exit status of a mission that ran and did not converge."""
@@ -62,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
             progress(f"wrote {args.plot}")
 
     if args.json:
-        print(json.dumps(result.as_dict()))
+        print(json.dumps(_json_safe(result.as_dict()), allow_nan=False))
     else:
         print(_summary(result))
     if not result.converged:
@@ -71,7 +76,14 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _summary(result: object) -> str:
+def _json_safe(summary: dict[str, Any]) -> dict[str, Any]:
+    # A diverged mission can leave NaN, which is not JSON; null says "no number" in JSON's terms.
+    return {
+        key: None if isinstance(value, float) and not math.isfinite(value) else value for key, value in summary.items()
+    }
+
+
+def _summary(result: StudyResult) -> str:
     rows = (
         ("model", result.model),
         ("MTOW", f"{result.mtow_kg:,.1f} kg"),
