@@ -6,6 +6,7 @@ import subprocess
 import sys
 
 import pytest
+
 from cdadt.adapter import Study
 from cdadt.cases import (
     AIRCRAFT_INPUTS,

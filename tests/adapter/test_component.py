@@ -14,10 +14,11 @@ from typing import ClassVar
 import numpy as np
 import openmdao.api as om
 import pytest
+from openmdao.utils.assert_utils import assert_check_partials
+
 from cdadt.adapter import AerodynamicLoadsComp
 from cdadt.models import AeroCoefficients, AerodynamicLoads, FlightCondition, LoadsError, Planform
 from cdadt_polar import PolarLoads
-from openmdao.utils.assert_utils import assert_check_partials
 
 NN = 4
 POINT = {

@@ -16,6 +16,7 @@ import os
 import numpy as np
 import openmdao.api as om
 import pytest
+
 from cdadt.adapter import AerodynamicLoadsComp, SizingMissionAnalysis, Study
 from cdadt.adapter.analysis import BLOCK_FUEL, MTOW, OEW, TOFL, TOTAL_FUEL
 from cdadt.cases import load_case
