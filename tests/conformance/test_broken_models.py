@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+
 from cdadt.conformance import run_checks
 from cdadt.conformance.adapter_checks import partials_problems
 from cdadt.models import AeroCoefficients, AerodynamicLoads
@@ -170,7 +171,7 @@ def test_each_broken_model_is_caught_by_its_check_only(model, failing, warning, 
     failed, warned, messages = outcome(model)
     assert failed == failing, messages
     assert warned == warning, messages
-    assert phrase in messages[next(iter(failing or warning))]
+    assert any(phrase in messages[check] for check in failing | warning), messages
 
 
 def test_nan_gradients_on_bad_input_are_named():

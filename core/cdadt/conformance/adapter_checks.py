@@ -97,7 +97,8 @@ def check_adapter_partials(model: type[AerodynamicLoads]) -> None:
     wing = next(panel_wings())
     condition = panel_condition()[1 : 1 + ADAPTER_NODES]
     # A model that returns malformed results would fail here for reasons other checks own.
-    built = build(model, wing.planform)
+    workspace = model.new_workspace()
+    built = build(model, wing.planform, workspace=workspace)
     coefficients_of(built, condition, wing.planform)
     gradients_of(built, model, condition, wing.planform)
 
@@ -107,7 +108,7 @@ def check_adapter_partials(model: type[AerodynamicLoads]) -> None:
         condition,
         span_efficiency=PANEL_SPAN_EFFICIENCY,
         zero_lift_drag=PANEL_ZERO_LIFT_DRAG,
-        workspace=model.new_workspace(),
+        workspace=workspace,
     )
     area_input = GRADIENT_INPUTS["area"]
     expected = {DYNAMIC_PRESSURE, area_input} | {GRADIENT_INPUTS[name] for name in model.DRAG_DEPENDS_ON}

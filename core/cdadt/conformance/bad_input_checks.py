@@ -105,7 +105,7 @@ def _non_finite(result: object) -> str | None:
     return None
 
 
-def _problems(model: type[AerodynamicLoads], case: BadInput) -> list[str]:
+def _problems(model: type[AerodynamicLoads], case: BadInput, store: object) -> list[str]:
     wing = next(panel_wings()).planform
     numbers = {"area": wing.area, "aspect_ratio": wing.aspect_ratio, "sweep": wing.sweep, "taper": wing.taper}
     planform = TrapezoidalPlanform(**{**numbers, **case.planform})
@@ -114,7 +114,7 @@ def _problems(model: type[AerodynamicLoads], case: BadInput) -> list[str]:
         condition = condition.replace(**case.condition)
     arguments = {"span_efficiency": PANEL_SPAN_EFFICIENCY, "zero_lift_drag": PANEL_ZERO_LIFT_DRAG, **case.build_changes}
     try:
-        built = build(model, planform, workspace=model.new_workspace(), **arguments)  # type: ignore[arg-type]
+        built = build(model, planform, workspace=store, **arguments)  # type: ignore[arg-type]
     except Exception as exc:  # judging what a model raises is the point of this check
         problem = _verdict(case, "build", exc)
         return [problem] if problem else []
@@ -141,6 +141,7 @@ def _problems(model: type[AerodynamicLoads], case: BadInput) -> list[str]:
 
 def check_bad_input(model: type[AerodynamicLoads]) -> None:
     """Out-of-domain numbers are refused with LoadsError or ValueError, never a wrong error type or a NaN."""
-    problems = [problem for case in bad_inputs() for problem in _problems(model, case)]
+    store = model.new_workspace()
+    problems = [problem for case in bad_inputs() for problem in _problems(model, case, store)]
     if problems:
         raise AssertionError("; ".join(problems))

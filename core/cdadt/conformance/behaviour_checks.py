@@ -139,8 +139,9 @@ def check_workspace(model: type[AerodynamicLoads]) -> None:
 def check_coefficients_shape(model: type[AerodynamicLoads]) -> None:
     """``coefficients`` returns AeroCoefficients with as many points as the condition, for one and for many."""
     condition = panel_condition()
+    store = model.new_workspace()  # one per check, as a study would: a lattice pays each wing once
     wing = next(panel_wings())
-    built = build(model, wing.planform)
+    built = build(model, wing.planform, workspace=store)
     for label, points in (("one point", condition[0]), ("many points", condition)):
         problem = coefficients_problem(built.coefficients(points, wing.planform), points)
         if problem:
@@ -150,8 +151,9 @@ def check_coefficients_shape(model: type[AerodynamicLoads]) -> None:
 def check_points_independent(model: type[AerodynamicLoads]) -> None:
     """Check a many-point evaluation equals the point-by-point ones (coefficients and gradients)."""
     condition = panel_condition()
+    store = model.new_workspace()  # one per check, as a study would: a lattice pays each wing once
     for wing in list(panel_wings())[:2]:
-        built = build(model, wing.planform)
+        built = build(model, wing.planform, workspace=store)
         together = _observe(built, model, condition, wing.planform)
         for index in range(len(condition)):
             alone = _observe(built, model, condition[index], wing.planform)
@@ -167,8 +169,9 @@ def check_points_independent(model: type[AerodynamicLoads]) -> None:
 def check_drag_force(model: type[AerodynamicLoads]) -> None:
     """``drag`` equals CD * dynamic pressure * reference area at every point."""
     condition = panel_condition()
+    store = model.new_workspace()  # one per check, as a study would: a lattice pays each wing once
     for wing in panel_wings():
-        built = build(model, wing.planform)
+        built = build(model, wing.planform, workspace=store)
         cd = coefficients_of(built, condition, wing.planform).CD
         expected = cd * condition.dynamic_pressure * wing.planform.area
         drag = np.asarray(built.drag(condition, wing.planform), dtype=float)
@@ -179,8 +182,9 @@ def check_drag_force(model: type[AerodynamicLoads]) -> None:
 def check_gradient_keys(model: type[AerodynamicLoads]) -> None:
     """``drag_gradients`` returns every required name, each finite with CL's shape, for one and many points."""
     condition = panel_condition()
+    store = model.new_workspace()  # one per check, as a study would: a lattice pays each wing once
     for wing in panel_wings():
-        built = build(model, wing.planform)
+        built = build(model, wing.planform, workspace=store)
         for points in (condition[0], condition):
             problem = gradients_problem(built.drag_gradients(points, wing.planform), model, points)
             if problem:
