@@ -8,6 +8,7 @@ import textwrap
 import warnings
 
 import pytest
+
 from cdadt.conformance import (
     CheckSkipped,
     ConformanceWarning,

@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from cdadt.conformance.evaluation import build, coefficients_of, coefficients_problem, gradients_problem
-from cdadt.conformance.panel import panel_condition, panel_wings
+from cdadt.conformance.panel import CD_FLOOR, NAME_SCALES, panel_condition, panel_wings
 from cdadt.models import AerodynamicLoads, FlightCondition, Planform
 
 __all__ = [
@@ -45,8 +45,18 @@ def _observe(
     return observed
 
 
+def _absolute_tolerance(name: str, rtol: float) -> float:
+    """Return the absolute slack for ``name``: ``rtol`` drag counts per unit of its smallest scale.
+
+    Without it, a gradient that is zero up to rounding (1e-17) would have to agree in relative
+    terms with another rounding of zero.
+    """
+    kind, _, quantity = name.partition(" ")
+    return rtol * CD_FLOOR / (NAME_SCALES.get(quantity, 1.0) if kind == "gradient" else 1.0)
+
+
 def _differences(expected: dict[str, np.ndarray], actual: dict[str, np.ndarray], rtol: float) -> list[str]:
-    """Return a sentence for every quantity where ``actual`` is not ``expected`` to ``rtol``."""
+    """Return a sentence for every quantity where ``actual`` is not ``expected`` (bitwise when ``rtol`` is 0)."""
     found = []
     for name in expected.keys() & actual.keys():
         a, b = expected[name], actual[name]
@@ -54,7 +64,7 @@ def _differences(expected: dict[str, np.ndarray], actual: dict[str, np.ndarray],
             found.append(f"{name} has shape {b.shape} instead of {a.shape}")
         elif rtol == 0.0 and (a.dtype != b.dtype or a.tobytes() != b.tobytes()):
             found.append(f"{name} differs by up to {np.max(np.abs(a - b)):.3g}")
-        elif rtol > 0.0 and not np.allclose(b, a, rtol=rtol, atol=0.0):
+        elif rtol > 0.0 and not np.allclose(b, a, rtol=rtol, atol=_absolute_tolerance(name, rtol)):
             found.append(f"{name} differs by up to {np.max(np.abs(a - b)):.3g}")
     return sorted(found)
 
