@@ -134,6 +134,63 @@ class NonDeterministic(PolarLoads):
         return AeroCoefficients(CL=plain.CL, CD=plain.CD * (1.0 + 1e-14 * noise))
 
 
+class ClaimsAnInstalledName(PolarLoads):
+    """A different class under the name cdadt-polar already registers."""
+
+    model_name = "parabolic_polar"
+
+
+class NineGradientNames(PolarLoads):
+    """Changes GRADIENT_NAMES, which the adapter relies on."""
+
+    model_name = "broken_gradient_names"
+    GRADIENT_NAMES = (*PolarLoads.GRADIENT_NAMES, "twist")
+
+
+class UnknownDependence(PolarLoads):
+    """Declares a name that is neither a gradient name nor Mach or altitude."""
+
+    model_name = "broken_unknown_dependence"
+    DRAG_DEPENDS_ON = (*PolarLoads.DRAG_DEPENDS_ON, "alpha")
+
+
+class BuildsAnotherClass(PolarLoads):
+    """build returns the parent class, losing whatever the subclass carries (its options)."""
+
+    model_name = "broken_builds_another_class"
+
+    @classmethod
+    def build(cls, *, planform, span_efficiency, zero_lift_drag, workspace=None):
+        return PolarLoads(span_efficiency, zero_lift_drag)
+
+
+class DependsOnPointCount(PolarLoads):
+    """CD shifts with the number of points evaluated together."""
+
+    model_name = "broken_depends_on_point_count"
+
+    def coefficients(self, condition, planform):
+        plain = super().coefficients(condition, planform)
+        return AeroCoefficients(CL=plain.CL, CD=plain.CD + 1e-9 * len(condition))
+
+
+class MissingGradient(PolarLoads):
+    """Leaves taper out of drag_gradients because it is zero anyway."""
+
+    model_name = "broken_missing_gradient"
+
+    def drag_gradients(self, condition, planform):
+        gradients = super().drag_gradients(condition, planform)
+        del gradients["taper"]
+        return gradients
+
+
+class Abstract(AerodynamicLoads):
+    """Implements nothing."""
+
+    model_name = "broken_abstract"
+
+
 def outcome(model):
     """Return (checks that failed or errored, checks that warned) for ``model``."""
     results = run_checks(model).results
@@ -164,6 +221,12 @@ def test_parabolic_polar_passes_every_check_without_warning():
         (OverriddenDrag, {"drag_not_overridden"}, set(), "drag is replaced"),
         (NanOnBadInput, {"bad_input"}, set(), "ZeroDivisionError"),
         (NonDeterministic, {"determinism"}, set(), "changed the bits"),
+        (ClaimsAnInstalledName, {"model_name"}, set(), "already used by cdadt_polar.polar.PolarLoads"),
+        (NineGradientNames, {"gradient_names"}, set(), "GRADIENT_NAMES must be"),
+        (UnknownDependence, {"drag_depends_on"}, set(), "names ['alpha']"),
+        (BuildsAnotherClass, {"build"}, set(), "returned PolarLoads, not an instance of BuildsAnotherClass"),
+        (DependsOnPointCount, {"points_independent"}, set(), "point 0 evaluated within the whole condition"),
+        (MissingGradient, {"gradient_keys"}, set(), "drag_gradients() has no 'taper'"),
     ],
     ids=lambda value: value.__name__ if isinstance(value, type) else None,
 )
@@ -211,3 +274,9 @@ def test_adapter_judgement_catches_missing_extra_dense_and_wrong_partials():
     assert "respect to d is declared dense" in text
     assert "d drag/d d is off by" in text
     assert "d drag/d a" not in text
+
+
+def test_an_abstract_class_fails_the_concrete_subclass_check():
+    failed, _, messages = outcome(Abstract)
+    assert "concrete_subclass" in failed
+    assert "does not implement build, coefficients, drag_gradients" in messages["concrete_subclass"]
