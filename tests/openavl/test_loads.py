@@ -29,7 +29,7 @@ def build(workspace, wing, zero_lift_drag=0.02, span_efficiency=0.8):
 
 def test_registered_under_its_name():
     assert get_model("vortex_lattice") is OpenAVLLoads
-    assert OpenAVLLoads.DRAG_DEPENDS_ON == ("CL", "CD0", "area", "AR", "sweep", "taper", "mach")
+    assert OpenAVLLoads.DRAG_DEPENDS_ON == ("CL", "CD0", "AR", "sweep", "taper", "mach")
 
 
 def test_b738_span_efficiency_and_moment(workspace):
@@ -79,14 +79,16 @@ def test_gradients_match_central_differences(workspace, planform):
     np.testing.assert_array_equal(gradients["CD0"], np.ones(3))
 
 
-def test_drag_at_fixed_aspect_ratio_is_scale_invariant(workspace):
-    # Induced CD of a lattice depends on shape, not size: the area gradient is zero to round-off.
+def test_drag_at_fixed_shape_is_scale_invariant_so_area_is_not_declared(workspace):
+    # Induced CD of a lattice depends on shape, not size: why "area" is not in DRAG_DEPENDS_ON.
     small, large = TrapezoidalPlanform(**{**B738, "area": 50.0}), TrapezoidalPlanform(**B738)
     np.testing.assert_allclose(
         build(workspace, small).coefficients(CONDITION, small).CD,
         build(workspace, large).coefficients(CONDITION, large).CD,
         rtol=1e-12,
     )
+    assert "area" not in OpenAVLLoads.DRAG_DEPENDS_ON
+    assert np.all(build(workspace, large).drag_gradients(CONDITION, large)["area"] == 0.0)
 
 
 def test_mach_outside_the_samples_is_a_loads_error(workspace):

@@ -30,6 +30,9 @@ __all__ = ["LatticeWorkspace", "OpenAVLLoads"]
 
 _POLAR_TERMS = ("CDmin", "k", "CLminD", "Cm0", "dCm_dCL")
 _PLANFORM_NAMES = ("area", "AR", "sweep", "taper")
+# An inviscid lattice's coefficients are scale-invariant: at fixed AR, sweep and taper the area
+# changes the wing's size, not its shape, so dCD/darea is zero and not declared.
+_SHAPE_NAMES = ("AR", "sweep", "taper")
 # Engine inputs in the order of lattice.INPUT_NAMES, less Mach (a flight-condition input).
 _GEOMETRY_INPUTS = tuple(name for name in lattice.INPUT_NAMES if name != "mach")
 
@@ -117,7 +120,10 @@ class OpenAVLLoads(AerodynamicLoads):
     """
 
     model_name: ClassVar[str] = "vortex_lattice"
-    DRAG_DEPENDS_ON: ClassVar[tuple[str, ...]] = ("CL", "CD0", "area", "AR", "sweep", "taper", "mach")
+    DRAG_DEPENDS_ON: ClassVar[tuple[str, ...]] = ("CL", "CD0", "AR", "sweep", "taper", "mach")
+    """Not ``e`` (the lattice computes its own) and not ``area``: the coefficients of an inviscid
+    lattice do not change when the wing is scaled at fixed shape, so area reaches the drag force
+    only through ``q S``, which the adapter differentiates."""
     OPTIONS: ClassVar[Mapping[str, Any]] = {
         "chordwise_panels": lattice.DEFAULT_NCHORD,
         "spanwise_panels": lattice.DEFAULT_NSPAN,
@@ -246,5 +252,7 @@ class OpenAVLLoads(AerodynamicLoads):
             per_sample = np.array([_chain(polar.partials[term], jacobian) for polar in polars])
             planform_total += weight[:, None] * (weights @ per_sample)
         for column, name in enumerate(_PLANFORM_NAMES):
-            gradients[name] = planform_total[:, column]
+            if name in _SHAPE_NAMES:
+                gradients[name] = planform_total[:, column]
+        gradients["area"] = np.zeros_like(cl)  # scale invariance, exactly (see _SHAPE_NAMES)
         return gradients
