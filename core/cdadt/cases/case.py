@@ -9,7 +9,7 @@ only.
 A case file has up to six top-level entries, all optional::
 
     title = "..."
-    [model]      name = "parabolic_polar", and the model's options (e.g. nspan = 30)
+    [model]      name = "parabolic_polar", and the model's options (e.g. spanwise_panels = 30)
     [mission]    num_nodes, ranges, altitudes, and one table per phase of vertical speed and EAS
     [solver]     maxiter, atol, rtol of the mission's Newton solver
     [aircraft]   every ac|... input (default: the shipped B738 data)

@@ -37,7 +37,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         default=[],
         metavar="KEY=VALUE",
         help="change a case value by dotted key, value in TOML syntax: mission.range_nmi=2500, "
-        "'overrides.ac|geom|wing|AR=10', model.nspan=30 (repeatable)",
+        "'overrides.ac|geom|wing|AR=10', model.spanwise_panels=30 (repeatable)",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of the summary")
     parser.add_argument("--plot", metavar="FILE", help="write the mission profile (altitude, Mach, CL, drag) to FILE")
