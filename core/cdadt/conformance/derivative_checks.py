@@ -8,7 +8,8 @@ The error measure and the tolerance are :mod:`cdadt.conformance.differences`'.
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -27,18 +28,34 @@ from cdadt.conformance.outcomes import ConformanceWarning
 from cdadt.conformance.panel import CHECKED_NAMES, PanelWing, panel_condition, panel_wings
 from cdadt.models import AerodynamicLoads, FlightCondition
 
-__all__ = ["check_gradient_accuracy", "check_sparsity"]
+__all__ = ["GradientError", "check_gradient_accuracy", "check_sparsity", "gradient_errors"]
 
 
 @dataclass(frozen=True)
-class _Worst:
-    """The worst point found so far for one gradient name."""
+class GradientError:
+    """How far one gradient of a model is from central finite differences over a set of points.
 
+    Attributes
+    ----------
+    name : str
+        The gradient name.
+    error : float
+        At each point the error at that point's best step; the worst of those over the points.
+    where : str
+        The point with that worst error, as messages name it.
+    analytic, estimate, step : float
+        At that point: the analytic derivative, the finite difference and its relative step.
+    by_step : tuple of float
+        For each step of the study, the worst error over the points at that step.
+    """
+
+    name: str
     error: float
     where: str
     analytic: float
     estimate: float
     step: float
+    by_step: tuple[float, ...]
 
 
 def _where(wing: PanelWing, condition: FlightCondition, index: int) -> str:
@@ -54,38 +71,64 @@ def _base(model: type[AerodynamicLoads], wing: PanelWing, condition: FlightCondi
     return cd, gradients_of(built, model, condition, wing.planform)
 
 
-def check_gradient_accuracy(model: type[AerodynamicLoads]) -> None:
-    """Every declared gradient agrees with central finite differences at its best step (see GRADIENT_RTOL)."""
+def gradient_errors(
+    model: type[AerodynamicLoads],
+    wings: Iterable[PanelWing] | None = None,
+    condition: FlightCondition | None = None,
+    steps: Sequence[float] = RELATIVE_STEPS,
+) -> dict[str, GradientError]:
+    """Return the error of every declared gradient against finite differences, over a step study.
+
+    Parameters
+    ----------
+    model : type[AerodynamicLoads]
+        The model; one workspace from its ``new_workspace()`` serves every evaluation.
+    wings, condition : optional
+        Where to evaluate. Default: the panel's wings and flight points.
+    steps : sequence of float
+        Relative steps (see :func:`~cdadt.conformance.differences.finite_difference`).
+
+    Returns
+    -------
+    dict of str to GradientError
+        One entry per name of ``DRAG_DEPENDS_ON`` the checks differentiate, in their order.
+    """
     declared = [name for name in CHECKED_NAMES if name in model.DRAG_DEPENDS_ON]
     workspace = model.new_workspace()
-    condition = panel_condition()
-    worst: dict[str, _Worst] = {}
-    for wing in panel_wings():
+    condition = panel_condition() if condition is None else condition
+    worst: dict[str, GradientError] = {}
+    worst_by_step: dict[str, np.ndarray] = {}
+    for wing in panel_wings() if wings is None else wings:
         cd, gradients = _base(model, wing, condition, workspace)
         for name in declared:
             reference = reference_magnitude(name, input_value(name, wing.planform, condition), len(condition))
             estimates = np.array(
-                [
-                    finite_difference(model, wing.planform, condition, name, step, cd, workspace)
-                    for step in RELATIVE_STEPS
-                ]
+                [finite_difference(model, wing.planform, condition, name, step, cd, workspace) for step in steps]
             )
             errors = np.array([relative_error(gradients[name], estimate, reference) for estimate in estimates])
+            worst_by_step[name] = np.maximum(worst_by_step.get(name, 0.0), errors.max(axis=1))
             best_step = np.argmin(errors, axis=0)
             best = errors[best_step, np.arange(len(condition))]
             index = int(np.argmax(best))
             if name not in worst or best[index] > worst[name].error:
-                worst[name] = _Worst(
+                worst[name] = GradientError(
+                    name=name,
                     error=float(best[index]),
                     where=_where(wing, condition, index),
                     analytic=float(gradients[name][index]),
                     estimate=float(estimates[best_step[index], index]),
-                    step=RELATIVE_STEPS[best_step[index]],
+                    step=float(steps[best_step[index]]),
+                    by_step=(),
                 )
+    return {name: replace(found, by_step=tuple(map(float, worst_by_step[name]))) for name, found in worst.items()}
+
+
+def check_gradient_accuracy(model: type[AerodynamicLoads]) -> None:
+    """Every declared gradient agrees with central finite differences at its best step (see GRADIENT_RTOL)."""
     wrong = [
         f"d CD/d {name} is off by {found.error:.2g} at {found.where}: analytic {found.analytic:.6g}, "
         f"finite difference {found.estimate:.6g} (best relative step {found.step:g})"
-        for name, found in worst.items()
+        for name, found in gradient_errors(model).items()
         if found.error > GRADIENT_RTOL
     ]
     if wrong:
