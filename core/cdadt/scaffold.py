@@ -62,6 +62,7 @@ PLUGIN = Template('''\
 """Entry point: tells cdadt which models this distribution provides."""
 
 from cdadt import hookimpl
+
 from $package.loads import $cls
 
 
@@ -83,7 +84,6 @@ from __future__ import annotations
 from typing import ClassVar
 
 import numpy as np
-
 from cdadt.models import AeroCoefficients, AerodynamicLoads, FlightCondition, LoadsError, Planform
 from cdadt.models.validation import finite_vector
 
@@ -144,6 +144,7 @@ TEST = Template('''\
 """Run cdadt's conformance suite on $cls, one pytest test per check."""
 
 from cdadt.conformance import parametrize_with_checks
+
 from $package import $cls
 
 

@@ -1,0 +1,152 @@
+"""``cdadt new-model``: the scaffold installs into a fresh virtual environment and passes ``cdadt check``.
+
+Installing cdadt's whole stack (OpenMDAO, OpenConcept, ...) into a throwaway venv would take
+minutes and the network, so the temporary venv sees this interpreter's site-packages through a
+``.pth`` file and only the scaffolded distribution is installed into it, editable and without
+dependencies. The running interpreter must not see the new model; the venv must find it through
+the new distribution's entry point.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import sysconfig
+import venv
+from pathlib import Path
+
+import pytest
+
+from cdadt.conformance import check_ids
+from cdadt.plugins import PluginError, get_model
+from cdadt.scaffold import scaffold_model
+
+MODEL = "scaffold_smoke_polar"
+DISTRIBUTION = "cdadt-scaffold-smoke-polar"
+
+
+def run(*args: str | Path, cwd: Path | None = None, timeout: float = 120.0) -> subprocess.CompletedProcess:
+    env = {key: value for key, value in os.environ.items() if key not in ("PYTHONPATH", "PYTHONHOME")}
+    env.update(PIP_DISABLE_PIP_VERSION_CHECK="1", PIP_CONFIG_FILE=os.devnull)
+    return subprocess.run(
+        [str(arg) for arg in args], cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout, check=False
+    )
+
+
+def site_packages(python: Path) -> Path:
+    out = run(python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])")
+    assert out.returncode == 0, out.stderr
+    return Path(out.stdout.strip())
+
+
+def build_flags(python: Path) -> list[str]:
+    """Build offline with the environment's setuptools if it can make editable wheels itself.
+
+    setuptools 70.1 and later ship ``bdist_wheel``; older ones need the ``wheel`` package. Without
+    either, pip builds in isolation and fetches setuptools from the package index.
+    """
+    probe = "import importlib.util as u; assert u.find_spec('wheel') or u.find_spec('setuptools.command.bdist_wheel')"
+    if run(python, "-c", probe).returncode == 0:
+        return ["--no-build-isolation", "--no-index"]
+    return []
+
+
+@pytest.fixture(scope="module")
+def installed_scaffold(tmp_path_factory):
+    """Scaffold the model with the CLI, install it into a temporary venv; return (python, directory)."""
+    root = tmp_path_factory.mktemp("scaffold")
+    directory = root / "model"
+    created = run(sys.executable, "-m", "cdadt", "new-model", MODEL, directory)
+    assert created.returncode == 0, created.stderr
+    assert f"cdadt check {MODEL}" in created.stdout
+
+    environment = root / "venv"
+    venv.EnvBuilder(with_pip=False).create(environment)
+    python = environment / "bin" / "python"
+    # addsitedir (not a bare path line) so the .pth files there, the editable cdadt among them, run too.
+    parent = sysconfig.get_paths()["purelib"]
+    (site_packages(python) / "parent_environment.pth").write_text(f"import site; site.addsitedir({parent!r})\n")
+
+    installed = run(python, "-m", "pip", "install", *build_flags(python), "--no-deps", "-e", directory)
+    assert installed.returncode == 0, installed.stdout + installed.stderr
+    return python, directory
+
+
+def test_generated_files(tmp_path):
+    target = scaffold_model("my_polar", tmp_path / "out")
+    files = sorted(str(path.relative_to(target)) for path in target.rglob("*") if path.is_file())
+    assert files == [
+        "README.md",
+        "cdadt_my_polar/__init__.py",
+        "cdadt_my_polar/loads.py",
+        "cdadt_my_polar/plugin.py",
+        "pyproject.toml",
+        "tests/test_conformance.py",
+    ]
+    pyproject = (target / "pyproject.toml").read_text()
+    assert '[project.entry-points.cdadt]\nmy_polar = "cdadt_my_polar.plugin"' in pyproject
+    assert 'name = "cdadt-my-polar"' in pyproject
+    assert "parametrize_with_checks([MyPolarLoads])" in (target / "tests/test_conformance.py").read_text()
+
+
+def test_refuses_bad_names_and_non_empty_directories(tmp_path):
+    with pytest.raises(ValueError, match="'my-polar'"):
+        scaffold_model("my-polar", tmp_path / "a")
+    with pytest.raises(ValueError, match="'class'"):
+        scaffold_model("class", tmp_path / "b")
+    (tmp_path / "full").mkdir()
+    (tmp_path / "full" / "keep.txt").write_text("mine")
+    with pytest.raises(ValueError, match="not empty"):
+        scaffold_model("my_polar", tmp_path / "full")
+    assert (tmp_path / "full" / "keep.txt").read_text() == "mine"
+
+
+def test_cli_reports_a_bad_name_as_one_line(tmp_path):
+    out = run(sys.executable, "-m", "cdadt", "new-model", "9lives", tmp_path / "x")
+    assert out.returncode == 1
+    assert out.stderr.startswith("cdadt: error: model name must be a Python identifier")
+    assert not (tmp_path / "x").exists()
+
+
+def test_the_running_interpreter_does_not_see_the_model():
+    # Otherwise the venv tests below could pass without the scaffold's entry point.
+    with pytest.raises(PluginError, match=MODEL):
+        get_model(MODEL)
+
+
+def test_models_lists_it_from_its_own_distribution(installed_scaffold):
+    python, _ = installed_scaffold
+    out = run(python, "-m", "cdadt", "models", "--json")
+    records = [r for r in json.loads(out.stdout) if r["model_name"] == MODEL]
+    assert records == [
+        {
+            "model_name": MODEL,
+            "distribution": DISTRIBUTION,
+            "version": "0.1.0",
+            "class": "cdadt_scaffold_smoke_polar.loads.ScaffoldSmokePolarLoads",
+            "drag_depends_on": ["CL", "CD0", "AR"],
+            "status": "ok",
+            "error": None,
+        }
+    ]
+
+
+def test_check_passes_in_the_venv(installed_scaffold):
+    python, _ = installed_scaffold
+    out = run(python, "-m", "cdadt", "check", MODEL, "--json", "--strict")
+    document = json.loads(out.stdout)
+    assert out.returncode == 0, out.stdout + out.stderr
+    (model,) = document["models"]
+    assert (model["model"], model["distribution"], model["passed"]) == (MODEL, DISTRIBUTION, True)
+    statuses = {check["check"]: check["status"] for check in model["checks"]}
+    assert set(statuses.values()) == {"passed"}, statuses
+    assert document["checks_run"] == len(statuses) == len(check_ids())
+
+
+def test_generated_tests_pass_under_pytest(installed_scaffold):
+    python, directory = installed_scaffold
+    out = run(python, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-W", "error", "tests", cwd=directory)
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert f"{len(check_ids())} passed" in out.stdout
