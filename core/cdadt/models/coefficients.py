@@ -7,11 +7,12 @@ from typing import ClassVar
 import numpy as np
 from numpy.typing import ArrayLike
 
+from cdadt.models._pointwise import Pointwise
 from cdadt.models.errors import LoadsError
-from cdadt.models.validation import broadcast_lengths, finite_vector
+from cdadt.models.validation import finite_vector
 
 
-class AeroCoefficients:
+class AeroCoefficients(Pointwise):
     """Lift, drag, sideforce and the three moment coefficients, at one or many flight points.
 
     Every component is stored as a 1-D array, so a whole mission phase and a single point are
@@ -45,7 +46,7 @@ class AeroCoefficients:
 
     NAMES: ClassVar[tuple[str, ...]] = ("CL", "CD", "CY", "Cl", "Cm", "Cn")
 
-    __slots__ = ("_values",)
+    __slots__ = ()
 
     def __init__(
         self,
@@ -57,21 +58,7 @@ class AeroCoefficients:
         Cn: ArrayLike = 0.0,
     ) -> None:
         given = dict(zip(self.NAMES, (CL, CD, CY, Cl, Cm, Cn), strict=True))
-        arrays = {name: finite_vector(name, value, LoadsError) for name, value in given.items()}
-        self._values = broadcast_lengths("AeroCoefficients", arrays)
-        for array in self._values.values():
-            array.flags.writeable = False
-
-    def __len__(self) -> int:
-        return len(self._values["CL"])
-
-    def __repr__(self) -> str:
-        shown = ", ".join(f"{name}={self._values[name]!r}" for name in self.NAMES)
-        return f"AeroCoefficients({shown})"
-
-    def as_dict(self) -> dict[str, np.ndarray]:
-        """Return the six components keyed by :attr:`NAMES`."""
-        return dict(self._values)
+        super().__init__({name: finite_vector(name, value, LoadsError) for name, value in given.items()})
 
     @property
     def CL(self) -> np.ndarray:

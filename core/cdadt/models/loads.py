@@ -16,15 +16,16 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import ArrayLike
 
+from cdadt.models._pointwise import Pointwise
 from cdadt.models.coefficients import AeroCoefficients
 from cdadt.models.errors import LoadsError
 from cdadt.models.planform import Planform
-from cdadt.models.validation import broadcast_lengths, finite_vector
+from cdadt.models.validation import finite_vector
 
 __all__ = ["AerodynamicLoads", "FlightCondition", "LoadsError"]
 
 
-class FlightCondition:
+class FlightCondition(Pointwise):
     """Where the aircraft is and what lift it produces, at one or many mission points.
 
     Parameters
@@ -53,7 +54,7 @@ class FlightCondition:
 
     NAMES: ClassVar[tuple[str, ...]] = ("CL", "mach", "altitude", "dynamic_pressure")
 
-    __slots__ = ("_values",)
+    __slots__ = ()
 
     def __init__(
         self,
@@ -67,16 +68,7 @@ class FlightCondition:
         for name in ("mach", "dynamic_pressure"):
             if (arrays[name] < 0.0).any():
                 raise ValueError(f"{name} must not be negative, got {arrays[name].min()!r}")
-        self._values = broadcast_lengths("FlightCondition", arrays)
-        for array in self._values.values():
-            array.flags.writeable = False
-
-    def __len__(self) -> int:
-        return len(self._values["CL"])
-
-    def __repr__(self) -> str:
-        shown = ", ".join(f"{name}={self._values[name]!r}" for name in self.NAMES)
-        return f"FlightCondition({shown})"
+        super().__init__(arrays)
 
     def __getitem__(self, index: int | slice) -> FlightCondition:
         """Return the condition at one point (or a slice of points)."""

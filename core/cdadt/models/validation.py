@@ -58,3 +58,10 @@ def broadcast_lengths(owner: str, arrays: dict[str, np.ndarray]) -> dict[str, np
         raise ValueError(f"{owner} components must have one common length (or length 1), got {listed}")
     n = longer.pop() if longer else 1
     return {name: np.broadcast_to(array, (n,)).copy() for name, array in arrays.items()}
+
+
+def per_point(name: str, values: np.ndarray, points: int, error: type[Exception] = ValueError) -> np.ndarray:
+    """Return ``values`` (one value, or one per point) as a read-only array of ``points`` values."""
+    if len(values) not in (1, points):
+        raise error(f"{name} has {len(values)} values for a condition of {points} points")
+    return np.broadcast_to(values, (points,))

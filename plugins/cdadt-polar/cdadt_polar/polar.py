@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from cdadt.models import AeroCoefficients, AerodynamicLoads, FlightCondition, LoadsError, Planform
-from cdadt.models.validation import finite_vector, positive_float
+from cdadt.models.validation import finite_vector, per_point, positive_float
 
 __all__ = ["PolarLoads"]
 
@@ -83,10 +83,7 @@ class PolarLoads(AerodynamicLoads):
         return 1.0 / (np.pi * self._span_efficiency * planform.aspect_ratio)
 
     def _cd0(self, condition: FlightCondition) -> np.ndarray:
-        n, cd0 = len(condition), self._zero_lift_drag
-        if len(cd0) not in (1, n):
-            raise LoadsError(f"zero_lift_drag has {len(cd0)} values for a condition of {n} points")
-        return np.broadcast_to(cd0, (n,))
+        return per_point("zero_lift_drag", self._zero_lift_drag, len(condition), LoadsError)
 
     def coefficients(self, condition: FlightCondition, planform: Planform) -> AeroCoefficients:
         """Return CL and CD at every point; the polar carries no sideforce or moment."""
