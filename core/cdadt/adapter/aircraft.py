@@ -67,8 +67,8 @@ _LOADS_INPUTS = (
 class JetTransportAircraft(om.Group):
     """OpenConcept's B738 sizing aircraft, its drag computed by an installed loads model.
 
-    Options
-    -------
+    .. rubric:: Options
+
     num_nodes : int
         Points in the phase.
     flight_phase : str

@@ -85,8 +85,8 @@ _EMPTY_WEIGHT_INPUTS = (
 class SizingMissionAnalysis(om.Group):
     """Geometry, empty weight, MTOW closure and the full mission with reserve, for one loads model.
 
-    Options
-    -------
+    .. rubric:: Options
+
     num_nodes : int
         Points per mission phase (odd).
     loads_model : type[AerodynamicLoads]

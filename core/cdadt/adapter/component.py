@@ -58,8 +58,8 @@ class _Evaluation:
 class AerodynamicLoadsComp(om.ExplicitComponent):
     """Drag at every node of a mission phase, from an installed aerodynamic loads model.
 
-    Options
-    -------
+    .. rubric:: Options
+
     num_nodes : int
         Points in the phase.
     model : type[AerodynamicLoads]

@@ -109,8 +109,8 @@ class OpenAVLLoads(AerodynamicLoads):
     read and its gradient is exactly zero. Compressibility (Prandtl-Glauert) makes the drag move
     with Mach, which is declared and differentiated.
 
-    Options
-    -------
+    .. rubric:: Options
+
     chordwise_panels, spanwise_panels : int
         Vortices per half wing, chordwise (cosine spacing) and spanwise (cosine). Default 6 x 20;
         the product is capped at :data:`~cdadt_openavl.lattice.MAX_VORTICES`.
