@@ -1,0 +1,116 @@
+"""The verification report's script runs, writes what it declares, and covers what the page includes.
+
+The quick run (no missions, reduced studies) takes ~12 s; the missions are covered by
+tests/adapter/test_mission.py, and the full script runs in CI before the Sphinx build.
+"""
+
+from __future__ import annotations
+
+import csv
+import importlib.util
+import math
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+SCRIPT = ROOT / "docs" / "verification" / "generate.py"
+PAGE = ROOT / "docs" / "verification.rst"
+GENERATED_REFERENCE = re.compile(r"verification/_generated/([\w.\-]+)")
+
+
+@pytest.fixture(scope="module")
+def generate():
+    spec = importlib.util.spec_from_file_location("verification_generate", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses resolve annotations through sys.modules
+    try:
+        spec.loader.exec_module(module)
+        yield module
+    finally:
+        del sys.modules[spec.name]
+
+
+def undeclared_references(page: str, outputs: dict[str, tuple[str, ...]]) -> list[str]:
+    """Return the generated files ``page`` includes that no section of the script writes."""
+    declared = {name for names in outputs.values() for name in names}
+    return sorted(set(GENERATED_REFERENCE.findall(page)) - declared)
+
+
+def test_every_file_the_page_includes_is_written_by_the_script(generate):
+    page = PAGE.read_text()
+    assert GENERATED_REFERENCE.search(page)
+    assert undeclared_references(page, generate.OUTPUTS) == []
+
+
+def test_a_reference_to_a_file_nobody_writes_is_caught(generate):
+    page = PAGE.read_text() + "\n.. image:: verification/_generated/missing.png\n"
+    assert undeclared_references(page, generate.OUTPUTS) == ["missing.png"]
+
+
+def test_a_section_cannot_write_an_undeclared_file(generate, tmp_path):
+    context = generate.Context(output=tmp_path, quick=True, written=[], timings={}, section="mesh")
+    assert context.path("mesh.csv") == tmp_path / "mesh.csv"
+    with pytest.raises(RuntimeError, match="does not declare"):
+        context.path("parity.csv")
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory, generate):
+    output = tmp_path_factory.mktemp("verification")
+    environment = dict(os.environ, MPLBACKEND="Agg")
+    completed = subprocess.run(
+        [sys.executable, str(SCRIPT), "--quick", "--output", str(output)],
+        capture_output=True,
+        text=True,
+        env=environment,
+        timeout=300,
+        check=False,
+    )
+    return completed, output
+
+
+def test_quick_run_writes_exactly_the_declared_files_of_its_sections(quick_run, generate):
+    completed, output = quick_run
+    assert completed.returncode == 0, completed.stderr[-3000:]
+    expected = {name for section in generate.QUICK_SECTIONS for name in generate.OUTPUTS[section]}
+    assert {path.name for path in output.iterdir()} == expected
+    assert set(completed.stdout.split()) == {str(output / name) for name in expected}
+
+
+def test_quick_run_tables_are_rectangular_and_finite(quick_run):
+    _, output = quick_run
+    for table in output.glob("*.csv"):
+        rows = list(csv.reader(table.open()))
+        assert len(rows) >= 2, table.name
+        assert {len(row) for row in rows} == {len(rows[0])}, table.name
+        for row in rows[1:]:
+            for cell in row:
+                number = re.fullmatch(r"[+-]?[\d.]+(e[+-]?\d+)?( %)?", cell)
+                if number:
+                    assert math.isfinite(float(cell.rstrip(" %"))), (table.name, row)
+                else:
+                    assert cell and "nan" not in cell.lower(), (table.name, row)
+
+
+def test_quick_run_figures_are_png_and_snippets_have_text(quick_run):
+    _, output = quick_run
+    for figure in output.glob("*.png"):
+        assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", figure.name
+    for snippet in output.glob("*.inc"):
+        assert snippet.read_text().strip(), snippet.name
+
+
+def test_quick_gradient_tables_cover_every_declared_name(quick_run, generate):
+    _, output = quick_run
+    from cdadt.conformance.panel import CHECKED_NAMES
+    from cdadt.plugins import get_model
+
+    for name in generate.SHIPPED_MODELS:
+        declared = [n for n in CHECKED_NAMES if n in get_model(name).DRAG_DEPENDS_ON]
+        rows = list(csv.DictReader((output / f"gradients_{name}.csv").open()))
+        assert [row["Gradient"] for row in rows] == [f"dCD/d{n}" for n in declared]
