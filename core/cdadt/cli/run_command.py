@@ -12,6 +12,7 @@ import contextlib
 import json
 import math
 import sys
+import warnings
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
@@ -54,7 +55,9 @@ def run(args: argparse.Namespace) -> int:
     def progress(line: str) -> None:
         print(f"cdadt: {line}", file=sys.stderr, flush=True)
 
-    # OpenMDAO and OpenConcept print to stdout (solver iterations, surrogate training notes).
+    # OpenMDAO and OpenConcept print to stdout (solver iterations, surrogate training notes);
+    # SciPy's FutureWarning about an OpenMDAO internal is noise to a user of this command.
+    warnings.filterwarnings("ignore", category=FutureWarning, module=r"scipy\.sparse")
     with contextlib.redirect_stdout(sys.stderr):
         from cdadt.adapter import Study
 
