@@ -11,7 +11,9 @@ PLUGIN_ROOT = Path(__file__).resolve().parents[2] / "plugins" / "cdadt-openavl"
 if str(PLUGIN_ROOT) not in sys.path:
     sys.path.insert(0, str(PLUGIN_ROOT))
 
+from cdadt.models import TrapezoidalPlanform  # noqa: E402
 from cdadt_openavl.lattice import HalfWing, LatticeEngine  # noqa: E402
+from cdadt_openavl.loads import lattice_inputs  # noqa: E402
 
 
 def trapezoid(
@@ -21,27 +23,18 @@ def trapezoid(
     sweep_c4_deg: float = 25.0,
     dihedral_deg: float = 0.0,
 ) -> HalfWing:
-    """Trapezoidal half wing; quarter-chord line carries the sweep, XYZref at quarter MAC."""
-    span = np.sqrt(area * aspect_ratio)
-    semi = span / 2.0
-    c_root = 2.0 * area / (span * (1.0 + taper))
-    c_tip = taper * c_root
-    x_tip = 0.25 * c_root + semi * np.tan(np.radians(sweep_c4_deg)) - 0.25 * c_tip
-    z_tip = semi * np.tan(np.radians(dihedral_deg))
-    mac = 2.0 / 3.0 * c_root * (1 + taper + taper**2) / (1 + taper)
-    y_mac = semi / 3.0 * (1 + 2 * taper) / (1 + taper)
-    x_mac_le = x_tip * y_mac / semi
-    xyz_ref = [x_mac_le + 0.25 * mac, 0.0, z_tip * y_mac / semi]
-    return HalfWing(
-        xles=[0.0, x_tip],
-        yles=[0.0, semi],
-        zles=[0.0, z_tip],
-        chords=[c_root, c_tip],
-        Sref=area,
-        Cref=mac,
-        Bref=span,
-        XYZref=xyz_ref,
-    )
+    """The model's half wing of this planform (``lattice_inputs``), optionally with dihedral.
+
+    Dihedral is not a planform number; the engine tests tilt the wing to exercise the ``zles``
+    derivatives and the in-place update of every section coordinate.
+    """
+    inputs = lattice_inputs(area, aspect_ratio, sweep_c4_deg, taper)
+    if dihedral_deg:
+        z_tip = inputs["yles"][1] * np.tan(np.radians(dihedral_deg))
+        mac_y = TrapezoidalPlanform.geometry(area, aspect_ratio, sweep_c4_deg, taper)["mac_y"]
+        inputs["zles"] = np.array([0.0, z_tip])
+        inputs["XYZref"] = np.array([inputs["XYZref"][0], 0.0, z_tip * mac_y / inputs["yles"][1]])
+    return HalfWing(**inputs)
 
 
 @pytest.fixture(scope="session")
