@@ -137,14 +137,15 @@ class OpenAVLLoads(AerodynamicLoads):
     @classmethod
     def check_options(cls, options: Mapping[str, Any]) -> None:
         """Refuse panel counts and Mach samples the lattice cannot honour, before any solve."""
-        try:
-            lattice._check_density(options["chordwise_panels"], options["spanwise_panels"])
-            lattice.mach_weights(options["mach_samples"], 0.0)
-        except LatticeError as exc:
-            raise LoadsError(f"{cls.model_name}: {exc}") from None
         samples = options["mach_samples"]
+        # The range first: the spline's own refusal of Mach >= 1 would not name the option.
         if samples[0] < 0.0 or samples[-1] > lattice.MACH_MAX:
             raise LoadsError(f"{cls.model_name}: mach_samples must lie in [0, {lattice.MACH_MAX}], got {samples}")
+        try:
+            lattice._check_density(options["chordwise_panels"], options["spanwise_panels"])
+            lattice.mach_weights(samples, 0.0)
+        except LatticeError as exc:
+            raise LoadsError(f"{cls.model_name}: {exc}") from None
 
     @classmethod
     def new_workspace(cls) -> LatticeWorkspace:
