@@ -39,12 +39,12 @@ packages = ["$package"]
 README = Template("""\
 # $distribution
 
-A [cdadt](https://pypi.org/project/cdadt/) loads model, `model_name = "$model_name"`.
+A loads model for cdadt, `model_name = "$model_name"`.
 
-    pip install -e .
-    cdadt models              # lists $model_name
-    cdadt check $model_name   # runs the conformance suite
-    python -m pytest          # the same suite, from pytest
+    pip install -e .          # registers the model through its entry point
+    cdadt models              # lists it
+    cdadt check $model_name
+    python -m pytest          # the same conformance suite, one test per check
 
 Edit `$package/loads.py`: `coefficients` is the physics, `drag_gradients` its exact derivatives,
 and `DRAG_DEPENDS_ON` the names the drag really depends on.
@@ -85,7 +85,7 @@ from typing import ClassVar
 
 import numpy as np
 from cdadt.models import AeroCoefficients, AerodynamicLoads, FlightCondition, LoadsError, Planform
-from cdadt.models.validation import finite_vector
+from cdadt.models.validation import finite_vector, per_point
 
 
 class $cls(AerodynamicLoads):
@@ -111,9 +111,7 @@ class $cls(AerodynamicLoads):
         return e, -1.78 * 0.045 * 0.68 * aspect_ratio ** (0.68 - 1.0)
 
     def _cd0(self, condition: FlightCondition) -> np.ndarray:
-        if len(self.zero_lift_drag) not in (1, len(condition)):
-            raise LoadsError(f"zero_lift_drag has {len(self.zero_lift_drag)} values for {len(condition)} points")
-        return np.broadcast_to(self.zero_lift_drag, (len(condition),))
+        return per_point("zero_lift_drag", self.zero_lift_drag, len(condition), LoadsError)
 
     def coefficients(self, condition: FlightCondition, planform: Planform) -> AeroCoefficients:
         """Return CL and CD at every point."""
