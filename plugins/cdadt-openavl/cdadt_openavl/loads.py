@@ -15,7 +15,10 @@ through :meth:`~cdadt.models.TrapezoidalPlanform.geometry` differentiated by ``j
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections import OrderedDict
+from collections.abc import Mapping
+from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any, ClassVar
 
 import numpy as np
@@ -29,6 +32,8 @@ from cdadt_openavl.lattice import HalfWing, LatticeEngine, LatticeError, Polar
 __all__ = ["LatticeWorkspace", "OpenAVLLoads"]
 
 _POLAR_TERMS = ("CDmin", "k", "CLminD", "Cm0", "dCm_dCL")
+# The terms of the drag polar, the only ones differentiated (the API differentiates CD alone).
+_DRAG_TERMS = ("CDmin", "k", "CLminD")
 _PLANFORM_NAMES = ("area", "AR", "sweep", "taper")
 # An inviscid lattice's coefficients are scale-invariant: at fixed AR, sweep and taper the area
 # changes the wing's size, not its shape, so dCD/darea is zero and not declared.
@@ -58,15 +63,31 @@ def lattice_inputs(area: Any, aspect_ratio: Any, sweep: Any, taper: Any, arrays:
     }
 
 
-def _chain(partials: Mapping[str, Any], jacobian: Mapping[str, np.ndarray]) -> np.ndarray:
-    """Return d(polar term)/d(area, AR, sweep, taper) from its engine partials and the geometry Jacobian."""
-    return sum(
-        (
-            np.tensordot(np.asarray(partials[name]), jacobian[name], axes=np.ndim(partials[name]))
-            for name in _GEOMETRY_INPUTS
-        ),
-        np.zeros(len(_PLANFORM_NAMES)),
-    )
+def _planform_inputs(planform_vector: Any) -> dict[str, Any]:
+    import jax.numpy as jnp
+
+    return lattice_inputs(*(planform_vector[i] for i in range(len(_PLANFORM_NAMES))), arrays=jnp)
+
+
+@dataclass(frozen=True)
+class SolvedPlanform:
+    """The polars of one planform at every Mach sample of one lattice density.
+
+    Attributes
+    ----------
+    polars : tuple of Polar
+        One per Mach sample, in the order of the samples.
+    terms : Mapping[str, numpy.ndarray]
+        Each polar coefficient (``CDmin``, ``k``, ``CLminD``, ``Cm0``, ``dCm_dCL``) at every sample.
+    planform_gradients : numpy.ndarray or None
+        ``[sample, term, planform]``: d(CDmin, k, CLminD) / d(area, AR, sweep, taper) at each
+        sample, the engine's adjoint partials chained through the geometry Jacobian. ``None``
+        when solved for values only.
+    """
+
+    polars: tuple[Polar, ...]
+    terms: Mapping[str, np.ndarray]
+    planform_gradients: np.ndarray | None
 
 
 class LatticeWorkspace:
@@ -74,31 +95,74 @@ class LatticeWorkspace:
 
     Holds one :class:`~cdadt_openavl.lattice.LatticeEngine` — one reusable optvl solver per
     lattice density, updated in place, and the solved polars keyed by geometry, Mach sample and
-    density — plus the compiled planform-to-lattice Jacobian. Create one per study with
-    :meth:`OpenAVLLoads.new_workspace` and hand it to every build.
+    density — and the last planforms solved at all samples, with their planform gradients, so
+    that the many evaluations of a mission at one geometry cost a lookup. Create one per study
+    with :meth:`OpenAVLLoads.new_workspace` and hand it to every build.
     """
 
-    def __init__(self, cache_size: int = 256) -> None:
+    def __init__(self, cache_size: int = 256, planforms: int = 16) -> None:
         self.engine = LatticeEngine(cache_size=cache_size)
-        self._geometry_jacobian: Callable[..., Any] | None = None
+        self._planforms: OrderedDict[tuple, SolvedPlanform] = OrderedDict()
+        self._planforms_kept = planforms
+
+    def solved(self, planform: TrapezoidalPlanform, options: Mapping[str, Any], derivatives: bool) -> SolvedPlanform:
+        """Return (solving if needed) the planform's polars at every Mach sample of ``options``.
+
+        Raises
+        ------
+        LatticeError
+            From the engine: an input it refuses, or a failed solve.
+        """
+        density = (options["chordwise_panels"], options["spanwise_panels"])
+        key = (planform.key, density, tuple(options["mach_samples"]))
+        hit = self._planforms.get(key)
+        if hit is not None and (hit.planform_gradients is not None or not derivatives):
+            self._planforms.move_to_end(key)
+            return hit
+        wing = HalfWing(**lattice_inputs(*planform.key))
+        solve = self.engine.solve_with_derivatives if derivatives else self.engine.solve
+        polars = tuple(solve(wing, mach, *density) for mach in options["mach_samples"])
+        gradients = None
+        if derivatives:
+            jacobian = self.geometry_jacobian(planform)
+            # Rows of the flattened engine inputs, in the order their partials are flattened.
+            geometry = np.concatenate(
+                [np.reshape(jacobian[name], (-1, len(_PLANFORM_NAMES))) for name in _GEOMETRY_INPUTS]
+            )
+            partials = np.array(
+                [
+                    [
+                        np.concatenate([np.ravel(polar.partials[term][name]) for name in _GEOMETRY_INPUTS])
+                        for term in _DRAG_TERMS
+                    ]
+                    for polar in polars
+                ]
+            )
+            gradients = partials @ geometry
+            gradients.setflags(write=False)
+        terms = {term: np.array([getattr(polar, term) for polar in polars]) for term in _POLAR_TERMS}
+        entry = self._planforms[key] = SolvedPlanform(polars, MappingProxyType(terms), gradients)
+        self._planforms.move_to_end(key)
+        while len(self._planforms) > self._planforms_kept:
+            self._planforms.popitem(last=False)
+        return entry
 
     def geometry_jacobian(self, planform: TrapezoidalPlanform) -> dict[str, np.ndarray]:
-        """Return d(engine input)/d(area, AR, sweep, taper), each of shape ``input.shape + (4,)``."""
+        """Return d(engine input)/d(area, AR, sweep, taper), each of shape ``input.shape + (4,)``.
+
+        Evaluated eagerly (no ``jax.jit``): it is needed once per geometry, next to a lattice
+        solve, and compiling it would cost more than every later call saves.
+        """
         import jax
         from jax.experimental import enable_x64
 
         with enable_x64():
-            if self._geometry_jacobian is None:
-
-                def inputs(p: Any) -> dict[str, Any]:
-                    return lattice_inputs(p[0], p[1], p[2], p[3], arrays=jax.numpy)
-
-                self._geometry_jacobian = jax.jit(jax.jacfwd(inputs))
-            jacobian = self._geometry_jacobian(jax.numpy.asarray(planform.key, dtype=jax.numpy.float64))
+            jacobian = jax.jacfwd(_planform_inputs)(np.asarray(planform.key, dtype=np.float64))
             return {name: np.asarray(value, dtype=float) for name, value in jacobian.items()}
 
     def close(self) -> None:
         """Release the solvers' temporary files now rather than at exit."""
+        self._planforms.clear()
         self.engine.close()
 
 
@@ -181,18 +245,12 @@ class OpenAVLLoads(AerodynamicLoads):
 
     # -- evaluation ------------------------------------------------------------------------
 
-    def _samples(self, planform: Planform, derivatives: bool) -> list[Polar]:
+    def _solved(self, planform: Planform, derivatives: bool) -> SolvedPlanform:
         """Solve (or recall) the polar at every Mach sample for this planform."""
         if not isinstance(planform, TrapezoidalPlanform):
             raise LoadsError(f"{self.model_name} builds its lattice from a TrapezoidalPlanform, got {planform!r}")
-        options = self.options
         try:
-            wing = HalfWing(**lattice_inputs(*planform.key))
-            solve = self._workspace.engine.solve_with_derivatives if derivatives else self._workspace.engine.solve
-            return [
-                solve(wing, mach, options["chordwise_panels"], options["spanwise_panels"])
-                for mach in options["mach_samples"]
-            ]
+            return self._workspace.solved(planform, self.options, derivatives)
         except LatticeError as exc:
             raise LoadsError(f"{self.model_name}: {exc}") from None
 
@@ -214,15 +272,15 @@ class OpenAVLLoads(AerodynamicLoads):
         return np.broadcast_to(cd0, (n,))
 
     @staticmethod
-    def _terms(polars: list[Polar], weights: np.ndarray) -> dict[str, np.ndarray]:
+    def _terms(solved: SolvedPlanform, weights: np.ndarray) -> dict[str, np.ndarray]:
         """Interpolate each polar coefficient to the flight points with the spline weights."""
-        return {term: weights @ np.array([getattr(p, term) for p in polars]) for term in _POLAR_TERMS}
+        return {term: weights @ values for term, values in solved.terms.items()}
 
     def coefficients(self, condition: FlightCondition, planform: Planform) -> AeroCoefficients:
         """Return the six coefficients: CD with CD0 added, Cm about the quarter MAC, no lateral loads."""
         cd0 = self._cd0(condition)
         weights, _ = self._weights(condition)
-        terms = self._terms(self._samples(planform, derivatives=False), weights)
+        terms = self._terms(self._solved(planform, derivatives=False), weights)
         cl = condition.CL
         cd = cd0 + terms["CDmin"] + terms["k"] * (cl - terms["CLminD"]) ** 2
         return AeroCoefficients(CL=cl, CD=cd, Cm=terms["Cm0"] + terms["dCm_dCL"] * cl)
@@ -231,14 +289,14 @@ class OpenAVLLoads(AerodynamicLoads):
         """Return the exact derivatives of CD: lattice adjoint, planform Jacobian and Mach spline."""
         self._cd0(condition)
         weights, d_weights = self._weights(condition)
-        polars = self._samples(planform, derivatives=True)
-        terms = self._terms(polars, weights)
+        solved = self._solved(planform, derivatives=True)
+        terms = self._terms(solved, weights)
         cl = condition.CL
         offset = cl - terms["CLminD"]
         # dCD/d(CDmin, k, CLminD) at every flight point
         sensitivity = {"CDmin": np.ones_like(cl), "k": offset**2, "CLminD": -2.0 * terms["k"] * offset}
 
-        mach_slopes = self._terms(polars, d_weights)
+        mach_slopes = self._terms(solved, d_weights)
         gradients = {
             "CL": 2.0 * terms["k"] * offset,
             "CD0": np.ones_like(cl),
@@ -246,12 +304,10 @@ class OpenAVLLoads(AerodynamicLoads):
             "mach": sum(sensitivity[t] * mach_slopes[t] for t in sensitivity),
         }
 
-        jacobian = self._workspace.geometry_jacobian(planform)  # type: ignore[arg-type]
+        # d term / d planform at each Mach sample, interpolated to the flight points
         planform_total = np.zeros((len(cl), len(_PLANFORM_NAMES)))
-        for term, weight in sensitivity.items():
-            # d term / d planform at each Mach sample: engine partials chained through the geometry
-            per_sample = np.array([_chain(polar.partials[term], jacobian) for polar in polars])
-            planform_total += weight[:, None] * (weights @ per_sample)
+        for index, term in enumerate(_DRAG_TERMS):
+            planform_total += sensitivity[term][:, None] * (weights @ solved.planform_gradients[:, index, :])
         for column, name in enumerate(_PLANFORM_NAMES):
             if name in _SHAPE_NAMES:
                 gradients[name] = planform_total[:, column]
