@@ -298,7 +298,8 @@ class Polar:
     nchord, nspan : int
         Lattice density used.
     partials : dict or None
-        ``partials[out][inp]`` for ``out`` in :data:`OUTPUT_NAMES` and ``inp`` in
+        ``partials[out][inp]`` for ``out`` in :data:`OUTPUT_NAMES` (the drag terms
+        CDmin, k, CLminD only, with ``moments=False``) and ``inp`` in
         :data:`INPUT_NAMES`: a float for scalar inputs, an array of the input's shape
         otherwise. ``None`` from :meth:`LatticeEngine.solve`.
     """
@@ -331,15 +332,22 @@ def _fit(cl: np.ndarray, cd: np.ndarray, cm: np.ndarray) -> tuple[np.ndarray, ..
 
     Returns the values and the linear maps needed to differentiate them.
     """
+    # Closed forms rather than np.linalg: a LAPACK call, however small, wakes OpenBLAS's worker
+    # threads, which then spin for the rest of a mission (see _solve_tridiagonal).
     vand = np.vander(cl, 3, increasing=True)  # rows [1, CL, CL^2]
-    if abs(np.linalg.det(vand)) < 1e-14:
+    x0, x1, x2 = cl
+    if abs((x1 - x0) * (x2 - x0) * (x2 - x1)) < 1e-14:  # the Vandermonde determinant
         raise LatticeError(f"lift samples are (nearly) coincident: CL = {cl.tolist()}")
-    vinv = np.linalg.inv(vand)
+    # Column i of the inverse holds the coefficients of the i-th Lagrange basis polynomial.
+    vinv = np.empty((3, 3))
+    for i, (xi, xj, xk) in enumerate(((x0, x1, x2), (x1, x0, x2), (x2, x0, x1))):
+        vinv[:, i] = np.array([xj * xk, -(xj + xk), 1.0]) / ((xi - xj) * (xi - xk))
     a, b, c = vinv @ cd
     if not c > 0.0:
         raise LatticeError(f"induced-drag curvature k = {c} is not positive")
     amat = vand[:, :2]
-    ninv = np.linalg.inv(amat.T @ amat)
+    (p, q), (_, r) = amat.T @ amat
+    ninv = np.array([[r, -q], [-q, p]]) / (p * r - q * q)
     m0, m1 = ninv @ (amat.T @ cm)
     return np.array([a, b, c]), vinv, np.array([m0, m1]), amat, ninv
 
@@ -376,7 +384,7 @@ def _polar_partials(
 
 def _split_partials(jac: np.ndarray) -> Mapping[str, Mapping[str, Any]]:
     out: dict[str, Mapping[str, Any]] = {}
-    for row, name in zip(jac, OUTPUT_NAMES, strict=True):
+    for row, name in zip(jac, OUTPUT_NAMES[: len(jac)], strict=True):
         entry: dict[str, Any] = {}
         start = 0
         for inp, size in INPUT_NAMES.items():
@@ -525,19 +533,26 @@ class LatticeEngine:
         LatticeError
             optvl printed a failure message or returned non-finite / asymmetric results.
         """
-        return self._polar(wing, mach, nchord, nspan, derivatives=False)
+        return self._polar(wing, mach, nchord, nspan, derivatives=0)
 
     def solve_with_derivatives(
-        self, wing: HalfWing, mach: float, nchord: int = DEFAULT_NCHORD, nspan: int = DEFAULT_NSPAN
+        self,
+        wing: HalfWing,
+        mach: float,
+        nchord: int = DEFAULT_NCHORD,
+        nspan: int = DEFAULT_NSPAN,
+        moments: bool = True,
     ) -> Polar:
         """Polar values and their exact partials (optvl adjoint at each sample).
 
-        Adjoint solves for CLff, CDff and Cm at each angle with non-zero circulation
-        (six with the default angles), chained analytically through the fits.
-        Parameters, return and exceptions as :meth:`solve`, with
-        :attr:`Polar.partials` filled, including the Mach derivative.
+        Adjoint solves for CLff, CDff and (with ``moments``) Cm at each angle with non-zero
+        circulation (two with the default angles), chained analytically through the fits.
+        Parameters, return and exceptions as :meth:`solve`, with :attr:`Polar.partials`
+        filled, including the Mach derivative. ``moments=False`` differentiates the drag
+        terms (CDmin, k, CLminD) only: the adjoint's cost is linear in the number of
+        functions, so a caller that differentiates drag alone saves a third.
         """
-        return self._polar(wing, mach, nchord, nspan, derivatives=True)
+        return self._polar(wing, mach, nchord, nspan, derivatives=2 if moments else 1)
 
     def evaluate(
         self,
@@ -573,16 +588,19 @@ class LatticeEngine:
 
     # ----------------------------------------------------------------- internals
 
-    def _polar(self, wing: HalfWing, mach: float, nchord: int, nspan: int, derivatives: bool) -> Polar:
+    def _polar(self, wing: HalfWing, mach: float, nchord: int, nspan: int, derivatives: int) -> Polar:
+        """Solve (or recall) one polar; ``derivatives`` 0 none, 1 drag terms, 2 drag and moment."""
         if not isinstance(wing, HalfWing):
             raise LatticeInputError(f"wing must be a HalfWing, got {type(wing).__name__}")
         mach = _check_mach(mach)
         nchord, nspan = _check_density(nchord, nspan)
         key = (wing._key, mach, nchord, nspan)
-        hit = self._cache.get((*key, True)) or (None if derivatives else self._cache.get((*key, False)))
-        if hit is not None:
-            self._cache.move_to_end((*key, hit.partials is not None))
-            return hit
+        for level in range(2, derivatives - 1, -1):  # a richer cached result serves a poorer request
+            hit = self._cache.get((*key, level))
+            if hit is not None:
+                self._cache.move_to_end((*key, level))
+                return hit
+        funcs = _FUNCS if derivatives == 2 else _FUNCS[:2]
 
         n = len(self._alphas)
         cl, cd, cm = np.empty(n), np.empty(n), np.empty(n)
@@ -596,14 +614,14 @@ class LatticeEngine:
                 # every geometry and Mach, and so do the gradients. Saves 3 of 9 adjoints.
                 trivial = all(float(forces[k]) == 0.0 for k in ("CL", "CLff", "CDff", "Cm"))
                 if derivatives and not trivial:
-                    sens = slot.solver.execute_run_sensitivities(list(_FUNCS))
-                    for func in _FUNCS:
+                    sens = slot.solver.execute_run_sensitivities(list(funcs))
+                    for func in funcs:
                         grads[func][i] = self._flatten(sens[func])
             if derivatives:
                 # With iysym=1 an adjoint call leaves CL reading half until the next
                 # solve; re-solve so the solver's state is consistent for later users.
                 self._run(slot, self._alphas[-1])
-                for func in _FUNCS:
+                for func in funcs:
                     self._require_finite(slot, f"d{func}", grads[func])
 
         coef, vinv, mline, amat, ninv = _fit(cl, cd, cm)
@@ -611,7 +629,7 @@ class LatticeEngine:
         partials = None
         if derivatives:
             jac = _polar_partials(cl, coef, vinv, mline, amat, ninv, cm, grads["CLff"], grads["CDff"], grads["Cm"])
-            partials = _split_partials(jac)
+            partials = _split_partials(jac if derivatives == 2 else jac[:3])
         for arr in (cl, cd, cm):
             arr.setflags(write=False)
         polar = Polar(
@@ -834,6 +852,26 @@ def mach_weights(samples: Any, mach: Any, variable: str = "pg") -> tuple[np.ndar
     return w, dw
 
 
+def _solve_tridiagonal(off_diagonal: np.ndarray, diagonal: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """Solve a symmetric, diagonally dominant tridiagonal system by elimination (Thomas).
+
+    Written out rather than ``np.linalg.solve``: this runs at every mission evaluation, and a
+    LAPACK call, however small, wakes OpenBLAS's worker threads, which then spin and burn a
+    core for the rest of the mission.
+    """
+    size = len(diagonal)
+    pivots = diagonal.astype(float)
+    solution = rhs.astype(float)
+    for i in range(1, size):
+        factor = off_diagonal[i - 1] / pivots[i - 1]
+        pivots[i] -= factor * off_diagonal[i - 1]
+        solution[i] -= factor * solution[i - 1]
+    solution[-1] /= pivots[-1]
+    for i in range(size - 2, -1, -1):
+        solution[i] = (solution[i] - off_diagonal[i] * solution[i + 1]) / pivots[i]
+    return solution
+
+
 def _spline_weights(xs: np.ndarray, m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Natural cubic spline weights (m, n) and their x-derivative at points ``m``."""
     n = xs.size
@@ -841,19 +879,14 @@ def _spline_weights(xs: np.ndarray, m: np.ndarray) -> tuple[np.ndarray, np.ndarr
     # Second derivatives s''(x_j) = Q @ y: natural spline (zero at both ends).
     q = np.zeros((n, n))
     if n > 2:
-        tri = np.zeros((n - 2, n - 2))
+        diagonal = (h[:-1] + h[1:]) / 3.0
+        off_diagonal = h[1:-1] / 6.0  # symmetric tridiagonal
         rhs = np.zeros((n - 2, n))
-        for i in range(1, n - 1):
-            r = i - 1
-            tri[r, r] = (h[i - 1] + h[i]) / 3.0
-            if r > 0:
-                tri[r, r - 1] = h[i - 1] / 6.0
-            if r < n - 3:
-                tri[r, r + 1] = h[i] / 6.0
-            rhs[r, i - 1] += 1.0 / h[i - 1]
-            rhs[r, i] -= 1.0 / h[i - 1] + 1.0 / h[i]
-            rhs[r, i + 1] += 1.0 / h[i]
-        q[1:-1] = np.linalg.solve(tri, rhs)
+        for r in range(n - 2):
+            rhs[r, r] += 1.0 / h[r]
+            rhs[r, r + 1] -= 1.0 / h[r] + 1.0 / h[r + 1]
+            rhs[r, r + 2] += 1.0 / h[r + 1]
+        q[1:-1] = _solve_tridiagonal(off_diagonal, diagonal, rhs)
     eye = np.eye(n)
     idx = np.clip(np.searchsorted(xs, m, side="right") - 1, 0, n - 2)
     x0, hi = xs[idx], h[idx]

@@ -120,8 +120,13 @@ class LatticeWorkspace:
             self._planforms.move_to_end(key)
             return hit
         wing = HalfWing(**lattice_inputs(*planform.key))
-        solve = self.engine.solve_with_derivatives if derivatives else self.engine.solve
-        polars = tuple(solve(wing, mach, *density) for mach in options["mach_samples"])
+        if derivatives:  # only drag is differentiated: no moment adjoints
+            polars = tuple(
+                self.engine.solve_with_derivatives(wing, mach, *density, moments=False)
+                for mach in options["mach_samples"]
+            )
+        else:
+            polars = tuple(self.engine.solve(wing, mach, *density) for mach in options["mach_samples"])
         gradients = None
         if derivatives:
             jacobian = self.geometry_jacobian(planform)
