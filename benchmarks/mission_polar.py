@@ -1,6 +1,6 @@
 """Time the cdadt polar mission against OpenConcept's own B738_sizing, in the same process.
 
-    /work/venv/bin/python benchmarks/mission_polar.py [--repeat 5] [--num-nodes 11]
+    .venv/bin/python benchmarks/mission_polar.py [--repeat 5] [--num-nodes 11]
 
 Each repetition flies OpenConcept's ``run_738_sizing_analysis`` and the cdadt ``Study`` of the
 shipped B738 case (``parabolic_polar``), alternating which goes first so that drift in machine

@@ -1,6 +1,6 @@
 """Time the B738 sizing mission with three drag sources, in one process.
 
-    /work/venv/bin/python benchmarks/mission_vortex_lattice.py [--repeat 3] [--num-nodes 11]
+    .venv/bin/python benchmarks/mission_vortex_lattice.py [--repeat 3] [--num-nodes 11]
 
 Needs ``openaerostruct`` (for OpenConcept's ``VLMDragPolar``); see ``benchmarks/README.md``.
 
