@@ -41,7 +41,6 @@ import time
 os.environ["OPENMDAO_REPORTS"] = "0"  # before OpenMDAO is imported; the examples would write reports
 
 import openmdao.api as om
-from openconcept.aerodynamics import ParasiteDragCoefficient_JetTransport
 from openconcept.examples.B738_sizing import run_738_sizing_analysis
 from openconcept.mission import FullMissionWithReserve
 
@@ -81,39 +80,9 @@ class Stopwatch:
 class VLMDragPolarAircraft(JetTransportAircraft):
     """cdadt's B738 sizing aircraft with OpenConcept's VLMDragPolar for the drag."""
 
-    def _add_aerodynamics(self, nn: int, takeoff: bool) -> None:
+    def _add_loads(self, nn: int) -> None:
         from openconcept.aerodynamics import VLMDragPolar
 
-        promoted = [
-            "fltcond|Utrue",
-            "fltcond|rho",
-            "fltcond|T",
-            "ac|geom|fuselage|length",
-            "ac|geom|fuselage|height",
-            "ac|geom|fuselage|S_wet",
-            "ac|geom|hstab|S_ref",
-            "ac|geom|hstab|AR",
-            "ac|geom|hstab|taper",
-            "ac|geom|hstab|toverc",
-            "ac|geom|vstab|S_ref",
-            "ac|geom|vstab|AR",
-            "ac|geom|vstab|taper",
-            "ac|geom|vstab|toverc",
-            "ac|geom|wing|S_ref",
-            "ac|geom|wing|AR",
-            "ac|geom|wing|taper",
-            "ac|geom|wing|toverc",
-            "ac|geom|nacelle|length",
-            "ac|geom|nacelle|S_wet",
-            "ac|propulsion|num_engines",
-        ]
-        if takeoff:
-            promoted += ["ac|aero|takeoff_flap_deg", "ac|geom|wing|c4sweep"]
-        self.add_subsystem(
-            "zero_lift_drag",
-            ParasiteDragCoefficient_JetTransport(num_nodes=nn, configuration="takeoff" if takeoff else "clean"),
-            promotes_inputs=promoted,
-        )
         self.add_subsystem(
             "drag",
             VLMDragPolar(

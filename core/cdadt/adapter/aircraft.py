@@ -95,12 +95,20 @@ class JetTransportAircraft(om.Group):
         self._add_weight(nn)
 
     def _add_aerodynamics(self, nn: int, takeoff: bool) -> None:
+        self._add_zero_lift_drag(nn, takeoff)
+        self._add_loads(nn)
+
+    def _add_zero_lift_drag(self, nn: int, takeoff: bool) -> None:
+        """Add OpenConcept's parasite-drag buildup, output ``zero_lift_drag.CD0``."""
         promoted = _ZERO_LIFT_DRAG_INPUTS + (_TAKEOFF_ONLY_INPUTS if takeoff else ())
         self.add_subsystem(
             "zero_lift_drag",
             ParasiteDragCoefficient_JetTransport(num_nodes=nn, configuration="takeoff" if takeoff else "clean"),
             promotes_inputs=list(promoted),
         )
+
+    def _add_loads(self, nn: int) -> None:
+        """Add the loads model that turns CL and CD0 into ``drag``."""
         # The loads model sees sweep and taper in every phase, unlike the polar it replaces.
         self.add_subsystem(
             "aero_loads",

@@ -1,6 +1,6 @@
 """The adapter check: the model installed in :class:`~cdadt.adapter.AerodynamicLoadsComp` passes check_partials.
 
-The OpenMDAO problem is built by :mod:`cdadt.adapter.partials_check` (only the adapter may import
+The OpenMDAO problem is built by :mod:`cdadt.adapter.conformance_partials` (only the adapter may import
 OpenMDAO); the judgement is here, in :func:`partials_problems`, a plain function of the
 comparisons so that it can be shown to fail without a broken adapter.
 """
@@ -54,7 +54,7 @@ def partials_problems(
     Parameters
     ----------
     comparisons : mapping
-        Input name -> :class:`cdadt.adapter.partials_check.PartialComparison`.
+        Input name -> :class:`cdadt.adapter.conformance_partials.PartialComparison`.
     expected : set of str
         The inputs a partial must be declared for, and no others.
     references : mapping
@@ -87,7 +87,7 @@ def partials_problems(
 def check_adapter_partials(model: type[AerodynamicLoads]) -> None:
     """AerodynamicLoadsComp with this model passes check_partials and declares exactly the implied sparsity."""
     try:
-        from cdadt.adapter.partials_check import DYNAMIC_PRESSURE, GRADIENT_INPUTS, compare_drag_partials
+        from cdadt.adapter.conformance_partials import DYNAMIC_PRESSURE, GRADIENT_INPUTS, compare_drag_partials
     except ImportError as exc:
         raise CheckSkipped(f"the OpenMDAO adapter is not importable: {exc}") from exc
     problems = contract_problems(model)

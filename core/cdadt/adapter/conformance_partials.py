@@ -1,5 +1,6 @@
-"""Run OpenMDAO's ``check_partials`` on an :class:`AerodynamicLoadsComp` carrying a given model.
+"""The adapter's side of the conformance suite: ``check_partials`` on a loaded component.
 
+It runs OpenMDAO's ``check_partials`` on an :class:`AerodynamicLoadsComp` carrying a given model.
 The conformance suite judges the result; this module only builds the problem, because only
 :mod:`cdadt.adapter` may import OpenMDAO. What it returns is plain numpy, so the caller needs
 no OpenMDAO types to read it.
@@ -12,25 +13,13 @@ from dataclasses import dataclass
 import numpy as np
 import openmdao.api as om
 
-from cdadt.adapter import AerodynamicLoadsComp
+from cdadt.adapter.component import DYNAMIC_PRESSURE, NODE_INPUTS, WING_INPUTS, AerodynamicLoadsComp
 from cdadt.models import AerodynamicLoads, FlightCondition, TrapezoidalPlanform
 
 __all__ = ["GRADIENT_INPUTS", "PartialComparison", "compare_drag_partials"]
 
-GRADIENT_INPUTS: dict[str, str] = {
-    "CL": "fltcond|CL",
-    "CD0": "CD0",
-    "e": "ac|aero|polar|e",
-    "area": "ac|geom|wing|S_ref",
-    "AR": "ac|geom|wing|AR",
-    "sweep": "ac|geom|wing|c4sweep",
-    "taper": "ac|geom|wing|taper",
-    "mach": "fltcond|M",
-    "altitude": "fltcond|h",
-}
+GRADIENT_INPUTS: dict[str, str] = {name: wired[0] for name, wired in {**NODE_INPUTS, **WING_INPUTS}.items()}
 """Gradient name -> the component input it reaches, OpenConcept's names."""
-
-DYNAMIC_PRESSURE = "fltcond|q"
 
 
 @dataclass(frozen=True)
