@@ -37,14 +37,16 @@ def positive_float(name: str, value: Any, error: type[Exception] = ValueError) -
 def finite_vector(name: str, value: Any, error: type[Exception] = ValueError) -> np.ndarray:
     """Return ``value`` as a 1-D float array with every entry finite."""
     try:
-        array = np.atleast_1d(np.asarray(value, dtype=float))
+        array = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
         raise error(f"{name} must be numeric, got {value!r}") from None
-    if array.ndim != 1:
+    if array.ndim == 0:
+        array = array.reshape(1)
+    elif array.ndim != 1:
         raise error(f"{name} must be a scalar or a 1-D sequence, got shape {array.shape}")
-    bad = ~np.isfinite(array)
-    if bad.any():
-        index = int(np.flatnonzero(bad)[0])
+    finite = np.isfinite(array)
+    if not finite.all():  # runs at every mission evaluation: locate the culprit only on failure
+        index = int(np.flatnonzero(~finite)[0])
         raise error(f"{name} must be finite, got {array[index]!r} at index {index}")
     return array
 
@@ -57,7 +59,8 @@ def broadcast_lengths(owner: str, arrays: dict[str, np.ndarray]) -> dict[str, np
         listed = ", ".join(f"{name}={n}" for name, n in lengths.items())
         raise ValueError(f"{owner} components must have one common length (or length 1), got {listed}")
     n = longer.pop() if longer else 1
-    return {name: np.broadcast_to(array, (n,)).copy() for name, array in arrays.items()}
+    # A copy either way: the result is frozen, and it must not freeze the caller's array.
+    return {name: array.copy() if len(array) == n else np.full(n, array[0]) for name, array in arrays.items()}
 
 
 def per_point(name: str, values: np.ndarray, points: int, error: type[Exception] = ValueError) -> np.ndarray:
