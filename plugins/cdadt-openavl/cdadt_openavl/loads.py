@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from cdadt.models import AeroCoefficients, AerodynamicLoads, FlightCondition, LoadsError, Planform, TrapezoidalPlanform
-from cdadt.models.validation import finite_vector
+from cdadt.models.validation import finite_vector, per_point
 from cdadt_openavl import lattice
 from cdadt_openavl.lattice import HalfWing, LatticeEngine, LatticeError, Polar
 
@@ -271,10 +271,7 @@ class OpenAVLLoads(AerodynamicLoads):
         return lattice.mach_weights(samples, mach)
 
     def _cd0(self, condition: FlightCondition) -> np.ndarray:
-        n, cd0 = len(condition), self._zero_lift_drag
-        if len(cd0) not in (1, n):
-            raise LoadsError(f"zero_lift_drag has {len(cd0)} values for a condition of {n} points")
-        return np.broadcast_to(cd0, (n,))
+        return per_point("zero_lift_drag", self._zero_lift_drag, len(condition), LoadsError)
 
     @staticmethod
     def _terms(solved: SolvedPlanform, weights: np.ndarray) -> dict[str, np.ndarray]:
