@@ -26,7 +26,7 @@ os.environ["OPENMDAO_REPORTS"] = "0"  # before OpenMDAO is imported; the example
 from openconcept.examples.B738_sizing import run_738_sizing_analysis
 
 from cdadt.adapter import Study
-from cdadt.adapter.analysis import BLOCK_FUEL
+from cdadt.adapter.mission.analysis import BLOCK_FUEL
 from cdadt.cases import load_case
 
 WING = ["ac|geom|wing|S_ref", "ac|geom|wing|AR", "ac|geom|wing|c4sweep", "ac|geom|wing|taper", "ac|aero|polar|e"]

@@ -4,7 +4,7 @@
 
 Needs ``openaerostruct`` for (c); see ``benchmarks/README.md``. Every run is the shipped
 ``core/cdadt/cases/b738_wing.toml`` problem (block fuel over S_ref, AR, sweep and taper, TOFL,
-span and throttle constraints, SLSQP), flown by :class:`cdadt.adapter.optimize.OptimizationStudy`:
+span and throttle constraints, SLSQP), flown by :class:`cdadt.adapter.drivers.optimize.OptimizationStudy`:
 
 (a) ``parabolic_polar``, analytic totals;
 (b) ``vortex_lattice``, analytic totals (cold workspace);
@@ -39,7 +39,7 @@ import openmdao.api as om
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from mission_vortex_lattice import VLMDragPolarSizingAnalysis
 
-from cdadt.adapter.optimize import OptimizationResult, OptimizationStudy
+from cdadt.adapter.drivers.optimize import OptimizationResult, OptimizationStudy
 from cdadt.cases import load_case, optimize_case_path
 
 TARGETS = (("b", "a", "<=", 1.5), ("c", "b", ">=", 10.0), ("d", "a", ">=", 3.0))

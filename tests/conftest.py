@@ -41,7 +41,7 @@ def block_fuel_totals():
     """
     import numpy as np
 
-    from cdadt.adapter.analysis import BLOCK_FUEL
+    from cdadt.adapter.mission.analysis import BLOCK_FUEL
 
     def totals(problem):
         data = problem.check_totals(

@@ -243,7 +243,7 @@ def fly_study(model_name: str):
 
 
 def section_parity(context: Context) -> None:
-    from cdadt.adapter.analysis import BLOCK_FUEL, MTOW, OEW, TOFL, TOTAL_FUEL
+    from cdadt.adapter.mission.analysis import BLOCK_FUEL, MTOW, OEW, TOFL, TOTAL_FUEL
 
     paths = {"MTOW": MTOW, "OEW": OEW, "Block fuel": BLOCK_FUEL, "Total fuel": TOTAL_FUEL, "TOFL": TOFL}
     reference = fly_reference()
@@ -1044,7 +1044,7 @@ def section_provenance(context: Context) -> None:
 
 
 def optimize_wing(model_name: str):
-    from cdadt.adapter.optimize import OptimizationStudy
+    from cdadt.adapter.drivers.optimize import OptimizationStudy
     from cdadt.cases import optimize_case_path
 
     study = OptimizationStudy(load_case(optimize_case_path(), model=model_name))
@@ -1058,7 +1058,7 @@ def optimize_wing(model_name: str):
 
 
 def section_optimize(context: Context) -> None:
-    from cdadt.adapter.optimize_plot import plot_planforms
+    from cdadt.adapter.plots.optimization import plot_planforms
 
     results = {name: optimize_wing(name) for name in OPTIMIZED_MODELS}
     first = results[OPTIMIZED_MODELS[0]]

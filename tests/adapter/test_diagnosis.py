@@ -12,8 +12,8 @@ import numpy as np
 import openmdao.api as om
 import pytest
 
-from cdadt.adapter.diagnosis import BoundWatch, diagnose
-from cdadt.adapter.linesearch import BacktrackOnAnalysisError
+from cdadt.adapter.solve.diagnosis import BoundWatch, diagnose
+from cdadt.adapter.solve.linesearch import BacktrackOnAnalysisError
 
 
 class Arctan(om.ImplicitComponent):

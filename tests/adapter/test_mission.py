@@ -18,7 +18,7 @@ import openmdao.api as om
 import pytest
 
 from cdadt.adapter import AerodynamicLoadsComp, SizingMissionAnalysis, Study
-from cdadt.adapter.analysis import BLOCK_FUEL, MTOW, OEW, TOFL, TOTAL_FUEL
+from cdadt.adapter.mission.analysis import BLOCK_FUEL, MTOW, OEW, TOFL, TOTAL_FUEL
 from cdadt.cases import load_case
 from cdadt_polar import PolarLoads
 

@@ -21,8 +21,8 @@ import numpy as np
 import openmdao.api as om
 import pytest
 
-from cdadt.adapter.analysis import BLOCK_FUEL, TOFL
-from cdadt.adapter.optimize import OptimizationStudy
+from cdadt.adapter.drivers.optimize import OptimizationStudy
+from cdadt.adapter.mission.analysis import BLOCK_FUEL, TOFL
 from cdadt.cases import load_case, optimize_case_path
 from cdadt.models import LoadsError
 from cdadt_polar import PolarLoads
@@ -134,7 +134,7 @@ def test_kkt_residual_at_the_optimum_is_small(polar):
 
 def test_kkt_residual_is_large_away_from_the_optimum(polar):
     # The measure can fail: at the start nothing is active and the gradient is far from zero.
-    from cdadt.adapter.optimize import kkt_residual
+    from cdadt.adapter.drivers.optimize import kkt_residual
 
     study, _, _ = polar
     study.problem.set_val("ac|geom|wing|AR", 9.45)
@@ -158,7 +158,7 @@ def test_record_holds_every_iterate_readable_with_case_reader(polar, record):
 
 
 def test_plot_draws_history_and_planforms(polar, tmp_path):
-    from cdadt.adapter.optimize_plot import planform_outline, plot_optimization
+    from cdadt.adapter.plots.optimization import planform_outline, plot_optimization
 
     _, result, _ = polar
     path = plot_optimization(result, tmp_path / "optimum.png")

@@ -121,14 +121,14 @@ def test_empty_design_is_refused():
     ],
 )
 def test_units_and_start_are_checked_before_anything_is_built(setting, message):
-    from cdadt.adapter.optimize import OptimizationStudy
+    from cdadt.adapter.drivers.optimize import OptimizationStudy
 
     with pytest.raises(CaseError, match=message):
         OptimizationStudy(wing_case(setting))
 
 
 def test_a_case_without_the_section_cannot_be_optimized():
-    from cdadt.adapter.optimize import OptimizationStudy
+    from cdadt.adapter.drivers.optimize import OptimizationStudy
 
     with pytest.raises(CaseError, match=r"has no \[optimize\] section"):
         OptimizationStudy(load_case())
@@ -151,7 +151,7 @@ def test_wing_span_component_has_exact_partials():
     import numpy as np
     import openmdao.api as om
 
-    from cdadt.adapter.optimize import WingSpanComp
+    from cdadt.adapter.drivers.optimize import WingSpanComp
 
     problem = om.Problem(reports=False)
     problem.model.add_subsystem("span", WingSpanComp())
@@ -166,7 +166,7 @@ def test_wing_span_component_has_exact_partials():
 
 
 def test_a_failed_design_is_named_in_the_error():
-    from cdadt.adapter.backoff import FailedDesignError
+    from cdadt.adapter.drivers.backoff import FailedDesignError
 
     error = FailedDesignError({"ac|geom|wing|AR": 11.5, "ac|geom|wing|S_ref": 130.25}, "the mission did not converge")
     assert str(error) == (
@@ -177,7 +177,7 @@ def test_a_failed_design_is_named_in_the_error():
 
 
 def test_progress_line_names_the_worst_constraint_and_failures():
-    from cdadt.adapter.backoff import Evaluation
+    from cdadt.adapter.drivers.backoff import Evaluation
     from cdadt.cli.optimize_command import _progress_line
 
     good = Evaluation(3, 2, {}, 14769.4012, 9.29e-3, "tofl")

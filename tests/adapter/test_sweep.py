@@ -1,6 +1,6 @@
 """``cdadt sweep`` without missions: the [sweep] section, the designs, the record and resuming.
 
-The point evaluation (:func:`cdadt.adapter.sweep.fly_point`) is replaced by a cheap deterministic
+The point evaluation (:func:`cdadt.adapter.drivers.sweep.fly_point`) is replaced by a cheap deterministic
 stand-in here, so the DOEDriver, the recorder, the resume logic and the plot run for real in
 milliseconds; ``test_sweep_mission.py`` flies real missions.
 """
@@ -14,9 +14,9 @@ import numpy as np
 import openmdao.api as om
 import pytest
 
-from cdadt.adapter import sweep as sweep_module
-from cdadt.adapter.sweep import PointResult, SweepPlan, design_points, read_points, run_sweep, segment_files
-from cdadt.adapter.sweep_plot import plot_sweep
+from cdadt.adapter.drivers import sweep as sweep_module
+from cdadt.adapter.drivers.sweep import PointResult, SweepPlan, design_points, read_points, run_sweep, segment_files
+from cdadt.adapter.plots.sweep import plot_sweep
 from cdadt.cases import CaseError, Quantity, parse_case, read_case_table
 from cdadt.cases.sweep import RESULTS, SweepBand, SweepSettings, parse_sweep, parse_vary, with_command_line
 

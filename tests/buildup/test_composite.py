@@ -181,7 +181,7 @@ BUILDUP_CASE = {
 
 
 def test_case_file_model_add_tables_name_the_increments_and_their_options():
-    from cdadt.adapter.study import resolve_model
+    from cdadt.adapter.solve.study import resolve_model
 
     case = parse_case(BUILDUP_CASE)
     assert [name for name, _ in case.model.parts] == ["parabolic_polar", "korn_wave", "viscous_lift"]
@@ -213,7 +213,7 @@ def test_malformed_model_add_is_a_case_error(model, message):
 
 
 def test_study_names_the_part_that_is_missing_or_refuses_an_option():
-    from cdadt.adapter.study import resolve_model
+    from cdadt.adapter.solve.study import resolve_model
 
     bad_option = parse_case({"model": {"name": "parabolic_polar", "add": [{"name": "korn_wave", "kappa": 1.0}]}})
     with pytest.raises(CaseError, match="model: korn_wave has no option 'kappa'"):

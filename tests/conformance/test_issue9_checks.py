@@ -418,7 +418,7 @@ def test_a_passing_derivative_check_reports_its_worst_error():
 
 
 def test_a_mission_reports_where_it_leaves_the_envelope():
-    from cdadt.adapter.study import Study, envelope_warnings
+    from cdadt.adapter.solve.study import Study, envelope_warnings
 
     study = Study()
     problem = study.setup()
@@ -493,7 +493,7 @@ def test_later_mutation_and_an_identity_spelt_as_text_are_caught(model, check, p
 
 @pytest.mark.slow
 def test_a_flown_mission_outside_the_envelope_says_so():
-    from cdadt.adapter.study import Study
+    from cdadt.adapter.solve.study import Study
 
     class NarrowPolar(PolarLoads):
         model_name = "narrow_polar"

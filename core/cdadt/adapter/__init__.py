@@ -9,10 +9,10 @@ The only part of cdadt that imports OpenMDAO or OpenConcept.
 """
 
 from cdadt.adapter import _quiet_import  # noqa: F401 -- first: OpenConcept imported without its tqdm hint
-from cdadt.adapter.aircraft import JetTransportAircraft, aircraft_factory
-from cdadt.adapter.analysis import SizingMissionAnalysis
-from cdadt.adapter.component import AerodynamicLoadsComp
-from cdadt.adapter.study import StageReport, Study, StudyResult, run_study
+from cdadt.adapter.mission.aircraft import JetTransportAircraft, aircraft_factory
+from cdadt.adapter.mission.analysis import SizingMissionAnalysis
+from cdadt.adapter.mission.component import AerodynamicLoadsComp
+from cdadt.adapter.solve.study import StageReport, Study, StudyResult, run_study
 
 __all__ = [
     "AerodynamicLoadsComp",

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 import openmdao.api as om
 
-from cdadt.adapter.component import DYNAMIC_PRESSURE, NODE_INPUTS, WING_INPUTS, AerodynamicLoadsComp
+from cdadt.adapter.mission.component import DYNAMIC_PRESSURE, NODE_INPUTS, WING_INPUTS, AerodynamicLoadsComp
 from cdadt.models import AerodynamicLoads, FlightCondition, TrapezoidalPlanform
 
 __all__ = ["GRADIENT_INPUTS", "PartialComparison", "compare_drag_partials"]

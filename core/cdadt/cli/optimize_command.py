@@ -22,7 +22,7 @@ from cdadt.cli._case_arguments import add_model_and_settings
 from cdadt.cli._table import format_table
 
 if TYPE_CHECKING:
-    from cdadt.adapter.optimize import Evaluation, OptimizationResult
+    from cdadt.adapter.drivers.optimize import Evaluation, OptimizationResult
 
 BASELINE_NOT_CONVERGED = 3
 """Exit status when the starting design's mission does not converge."""
@@ -73,8 +73,8 @@ def run(args: argparse.Namespace) -> int:
     # Every Newton solve is in the optimization iteration by design; OpenMDAO's note says so.
     warnings.filterwarnings("ignore", message="The top level group has a nonlinear solver")
     with contextlib.redirect_stdout(sys.stderr):
+        from cdadt.adapter.drivers.optimize import OptimizationStudy
         from cdadt.adapter.engine_surrogate import prepare_engine_surrogate
-        from cdadt.adapter.optimize import OptimizationStudy
 
         study = OptimizationStudy(
             case, progress=progress, on_evaluation=iteration, record=args.record, iprint=2 if args.verbose else -1
@@ -86,7 +86,7 @@ def run(args: argparse.Namespace) -> int:
         if args.record and result.baseline.converged:
             progress(f"recorded {result.mission_evaluations} driver iterations to {args.record}")
         if args.plot and result.evaluations:
-            from cdadt.adapter.optimize_plot import plot_optimization
+            from cdadt.adapter.plots.optimization import plot_optimization
 
             plot_optimization(result, args.plot, title=case.title or None)
             progress(f"wrote {args.plot}")

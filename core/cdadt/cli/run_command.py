@@ -69,7 +69,7 @@ def _run(args: argparse.Namespace, stdout: TextIO) -> int:
     plot_path = None
     if args.plot:
         # Refuse an unwritable path or an unknown format now, not after the whole mission.
-        from cdadt.adapter.plot import check_plot_path
+        from cdadt.adapter.plots.profile import check_plot_path
 
         plot_path = check_plot_path(args.plot)
 
@@ -86,7 +86,7 @@ def _run(args: argparse.Namespace, stdout: TextIO) -> int:
     prepare_engine_surrogate(progress)  # a first run trains it: one line instead of its optimizer's log
     result = study.run()
     if plot_path is not None:
-        from cdadt.adapter.plot import plot_profile
+        from cdadt.adapter.plots.profile import plot_profile
 
         progress(f"wrote {plot_profile(result, plot_path, title=case.title or None)}")
 
@@ -104,7 +104,7 @@ def _run(args: argparse.Namespace, stdout: TextIO) -> int:
 
 def _refusal(args: argparse.Namespace, exc: Exception) -> dict[str, Any]:
     """Return the JSON document of a run that could not start or finish: no results, the error."""
-    from cdadt.adapter.study import StudyResult
+    from cdadt.adapter.solve.study import StudyResult
 
     document: dict[str, Any] = dict.fromkeys(StudyResult.SUMMARY_KEYS)
     document.update(model=args.model, converged=False, error=str(exc))

@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING
 from cdadt.cli._case_arguments import add_model_and_settings
 
 if TYPE_CHECKING:
-    from cdadt.adapter.sweep import SweepOutcome, SweepPlan
+    from cdadt.adapter.drivers.sweep import SweepOutcome, SweepPlan
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -93,7 +93,7 @@ def run(args: argparse.Namespace) -> int:
     with contextlib.redirect_stdout(sys.stderr):
         plan = None if args.resume else _plan(args)
         record = Path(args.resume or args.record or plan.settings.record)
-        from cdadt.adapter.sweep import run_sweep, world_communicator
+        from cdadt.adapter.drivers.sweep import run_sweep, world_communicator
 
         comm = world_communicator()
         if comm is None:
@@ -133,7 +133,7 @@ def _design_options(args: argparse.Namespace) -> list[tuple[str, object]]:
 
 
 def _plan(args: argparse.Namespace) -> SweepPlan:
-    from cdadt.adapter.sweep import SweepPlan
+    from cdadt.adapter.drivers.sweep import SweepPlan
     from cdadt.cases import CaseError, apply_settings, default_case_path, parse_case, read_case_table
     from cdadt.cases.sweep import SweepSettings, parse_vary, with_command_line
 
@@ -180,7 +180,7 @@ def _outputs(args: argparse.Namespace, outcome: SweepOutcome) -> None:
             writer.writerows(rows)
         say(f"wrote {args.csv}")
     if args.plot:
-        from cdadt.adapter.sweep_plot import plot_sweep
+        from cdadt.adapter.plots.sweep import plot_sweep
 
         result = args.result or outcome.plan.settings.result
         plot_sweep(outcome, args.plot, result=result)

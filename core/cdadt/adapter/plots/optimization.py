@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from cdadt.adapter.optimize import OptimizationResult
+from cdadt.adapter.drivers.optimize import OptimizationResult
 from cdadt.models import TrapezoidalPlanform
 
 __all__ = ["planform_outline", "plot_optimization", "plot_planforms"]

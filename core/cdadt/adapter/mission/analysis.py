@@ -2,7 +2,7 @@
 
 :class:`SizingMissionAnalysis` is OpenConcept's B738 sizing analysis (geometry estimates,
 ``JetTransportEmptyWeight``, the MTOW = OEW + payload + fuel closure and
-``FullMissionWithReserve``) with the aircraft of :mod:`cdadt.adapter.aircraft`, so its drag
+``FullMissionWithReserve``) with the aircraft of :mod:`cdadt.adapter.mission.aircraft`, so its drag
 comes from an installed loads model. :func:`convergence_stages` and :func:`set_stage` fly a case's
 mission profile with the staged start that example uses to get its Newton solver to converge.
 """
@@ -21,7 +21,7 @@ from openconcept.stability import HStabVolumeCoefficientSizing, VStabVolumeCoeff
 from openconcept.utilities import AddSubtractComp
 from openconcept.weights import JetTransportEmptyWeight
 
-from cdadt.adapter.aircraft import aircraft_factory
+from cdadt.adapter.mission.aircraft import aircraft_factory
 from cdadt.cases import AIRCRAFT_INPUTS, PHASES, MissionProfile, Quantity, load_case
 
 __all__ = [
@@ -93,7 +93,7 @@ class SizingMissionAnalysis(om.Group):
         The configured loads model every phase's aircraft uses.
     workspace : object or None
         The store every phase shares. ``None`` (the default) makes the group create one with
-        ``loads_model.new_workspace()`` at setup; a :class:`~cdadt.adapter.study.Study` passes its own.
+        ``loads_model.new_workspace()`` at setup; a :class:`~cdadt.adapter.solve.study.Study` passes its own.
     aircraft : Mapping[str, Quantity] or None
         A value for every name of :data:`~cdadt.cases.AIRCRAFT_INPUTS`. Default: the B738 data
         of the shipped case.

@@ -157,7 +157,7 @@ class BoundWatch:
     other warning is shown as usual.
 
     The line searches are told apart by the ``searches`` counter of
-    :class:`~cdadt.adapter.linesearch.BacktrackOnAnalysisError`; with another line search,
+    :class:`~cdadt.adapter.solve.linesearch.BacktrackOnAnalysisError`; with another line search,
     every variable pushed at any time counts.
     """
 

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cdadt.adapter.sweep import SweepOutcome
+from cdadt.adapter.drivers.sweep import SweepOutcome
 
 __all__ = ["plot_sweep"]
 

@@ -2,7 +2,7 @@
 
 :class:`Study` validates everything a case asks for before anything is built (the model by name
 and its options, the units of every aircraft value), then sets up
-:class:`~cdadt.adapter.analysis.SizingMissionAnalysis` with one workspace from the model's
+:class:`~cdadt.adapter.mission.analysis.SizingMissionAnalysis` with one workspace from the model's
 ``new_workspace()`` and flies the staged start to the case's mission. :func:`run_study` is the
 one-call form.
 """
@@ -19,7 +19,7 @@ import numpy as np
 import openmdao.api as om
 from openmdao.utils.units import convert_units, is_compatible, valid_units
 
-from cdadt.adapter.analysis import (
+from cdadt.adapter.mission.analysis import (
     BLOCK_FUEL,
     MTOW,
     OEW,
@@ -30,8 +30,8 @@ from cdadt.adapter.analysis import (
     set_stage,
     set_takeoff_guesses,
 )
-from cdadt.adapter.diagnosis import BoundWatch, Diagnosis, diagnose
-from cdadt.adapter.linesearch import BacktrackOnAnalysisError
+from cdadt.adapter.solve.diagnosis import BoundWatch, Diagnosis, diagnose
+from cdadt.adapter.solve.linesearch import BacktrackOnAnalysisError
 from cdadt.cases import AIRCRAFT_INPUTS, PHASES, Case, CaseError, ModelChoice, Quantity, load_case
 from cdadt.cases.limits import AIRCRAFT_LIMITS
 from cdadt.models import AerodynamicLoads, CompositeLoads, LoadsError
@@ -86,7 +86,7 @@ class StudyResult:
         :attr:`~cdadt.models.AerodynamicLoads.ENVELOPE` (the wing, or CL, Mach or altitude at
         some node). Empty when it stayed inside, or the model states none.
     diagnosis : Diagnosis or None
-        Why the final solve failed and what to change (:func:`~cdadt.adapter.diagnosis.diagnose`).
+        Why the final solve failed and what to change (:func:`~cdadt.adapter.solve.diagnosis.diagnose`).
     """
 
     model: str

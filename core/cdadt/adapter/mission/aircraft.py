@@ -4,7 +4,7 @@ Everything except the drag is OpenConcept's B738_sizing aircraft: the CFM56 rubb
 turbofan surrogate, the engine-out bookkeeping of the takeoff phases, the
 ``ParasiteDragCoefficient_JetTransport`` zero-lift buildup (takeoff configuration on the ground
 phases), the fuel-burn integral and the weight. Where that example adds a ``PolarDrag``, this
-model adds :class:`~cdadt.adapter.component.AerodynamicLoadsComp` with the installed model.
+model adds :class:`~cdadt.adapter.mission.component.AerodynamicLoadsComp` with the installed model.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from openconcept.aerodynamics import ParasiteDragCoefficient_JetTransport
 from openconcept.propulsion import RubberizedTurbofan
 from openconcept.utilities import AddSubtractComp, ElementMultiplyDivideComp, Integrator
 
-from cdadt.adapter.component import AerodynamicLoadsComp
+from cdadt.adapter.mission.component import AerodynamicLoadsComp
 from cdadt.models import AerodynamicLoads
 
 __all__ = ["TAKEOFF_PHASES", "JetTransportAircraft", "aircraft_factory"]

@@ -2,7 +2,7 @@
 
 A sweep is a *plan* (the case, the :class:`~cdadt.cases.sweep.SweepSettings` and the design's
 points, expanded once by OpenMDAO's ``FullFactorialGenerator``, ``LatinHypercubeGenerator`` or
-``ListGenerator``) and a *record*. Each point is a whole :class:`~cdadt.adapter.study.Study` (its
+``ListGenerator``) and a *record*. Each point is a whole :class:`~cdadt.adapter.solve.study.Study` (its
 own problem and workspace, from the same starting guesses, so a point's numbers do not depend on
 which points ran before it or on which rank).
 
@@ -44,7 +44,7 @@ import openmdao.api as om
 from openmdao.drivers.doe_generators import DOEGenerator
 from openmdao.utils.units import convert_units
 
-from cdadt.adapter.study import Study, check_units
+from cdadt.adapter.solve.study import Study, check_units
 from cdadt.cases import Case, CaseError, parse_case
 from cdadt.cases.sweep import RESULTS, SweepBand, SweepLimits, SweepSettings
 

@@ -1,15 +1,15 @@
 """Gradient-based design on the full sizing mission: a case's ``[optimize]`` section, flown.
 
-:class:`OptimizationStudy` is a :class:`~cdadt.adapter.study.Study` whose problem also carries
-the wing span, the design variables, the objective, the constraints and a
-:class:`~cdadt.adapter.backoff.BackOffScipyDriver`. It flies the staged start to the baseline and then runs the driver;
-every gradient the optimizer sees is an analytic total through the converged mission (the loads
-model's ``drag_gradients`` and OpenConcept's partials, solved by the mission's direct linear
-solver), never a finite difference.
+:class:`OptimizationStudy` is a :class:`~cdadt.adapter.solve.study.Study` whose problem also
+carries the wing span, the design variables, the objective, the constraints and a
+:class:`~cdadt.adapter.drivers.backoff.BackOffScipyDriver`. It flies the staged start to the
+baseline and then runs the driver; every gradient the optimizer sees is an analytic total
+through the converged mission (the loads model's ``drag_gradients`` and OpenConcept's partials,
+solved by the mission's direct linear solver), never a finite difference.
 
 Failed evaluations
     A design where the mission fails is a point the optimizer backs off from, through
-    :class:`~cdadt.adapter.backoff.BackOffScipyDriver` (see :mod:`cdadt.adapter.backoff`).
+    :class:`~cdadt.adapter.drivers.backoff.BackOffScipyDriver` (see :mod:`cdadt.adapter.drivers.backoff`).
 
 Throttle at its bound
     OpenConcept's steady-flight balance holds throttle within [0.01, 1.05]; a design whose
@@ -35,9 +35,9 @@ import openmdao.api as om
 from openmdao.core.constants import INF_BOUND
 from openmdao.utils.units import convert_units, is_compatible, valid_units
 
-from cdadt.adapter.analysis import BLOCK_FUEL, MTOW, OEW, TOFL, TOTAL_FUEL
-from cdadt.adapter.backoff import BackOffScipyDriver, Evaluation, FailedDesignError
-from cdadt.adapter.study import Progress, Study, StudyResult, _profile, _scalar, envelope_warnings
+from cdadt.adapter.drivers.backoff import BackOffScipyDriver, Evaluation, FailedDesignError
+from cdadt.adapter.mission.analysis import BLOCK_FUEL, MTOW, OEW, TOFL, TOTAL_FUEL
+from cdadt.adapter.solve.study import Progress, Study, StudyResult, _profile, _scalar, envelope_warnings
 from cdadt.cases import AIRCRAFT_INPUTS, Band, Case, CaseError, OptimizeSettings
 from cdadt.cases.optimize import CONSTRAINTS, OBJECTIVES
 
