@@ -19,7 +19,8 @@ from typing import Any, Literal
 import pluggy
 
 from cdadt import hookspecs
-from cdadt.models.composite import SEPARATOR, compose
+from cdadt.models.buildup import compose
+from cdadt.models.composite import SEPARATOR
 from cdadt.models.contract import contract_problems
 from cdadt.models.loads import AerodynamicLoads
 

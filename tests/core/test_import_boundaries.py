@@ -32,3 +32,66 @@ def test_only_the_adapter_imports_openmdao_or_openconcept(path):
 @pytest.mark.parametrize("path", sources("plugins/cdadt-polar"), ids=lambda p: str(p.relative_to(ROOT)))
 def test_the_polar_plugin_imports_no_engine(path):
     assert not imported_roots(path) & ENGINES
+
+
+def module_name(path: Path) -> str:
+    parts = list(path.relative_to(ROOT / "core").with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def import_graph() -> dict[str, set[str]]:
+    """Module -> the cdadt modules it imports (anywhere in it, lazy imports included)."""
+    modules = {module_name(path): path for path in sources("core/cdadt")}
+    graph = {}
+    for name, path in modules.items():
+        targets = set()
+        for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+            if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                # ``from package import module`` imports the module; ``from module import name`` the module.
+                targets.update(
+                    f"{node.module}.{alias.name}" if f"{node.module}.{alias.name}" in modules else node.module
+                    for alias in node.names
+                )
+            elif isinstance(node, ast.Import):
+                targets.update(alias.name for alias in node.names)
+        graph[name] = {target for target in targets if target in modules and target != name}
+    return graph
+
+
+def circles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    found = []
+
+    def visit(module: str) -> None:
+        index[module] = low[module] = len(index)
+        stack.append(module)
+        for target in graph[module]:
+            if target not in index:
+                visit(target)
+                low[module] = min(low[module], low[target])
+            elif target in stack:
+                low[module] = min(low[module], index[target])
+        if low[module] == index[module]:
+            component = []
+            while not component or component[-1] != module:
+                component.append(stack.pop())
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for module in graph:
+        if module not in index:
+            visit(module)
+    return found
+
+
+@pytest.mark.parametrize("package", ["cdadt.models", "cdadt.adapter", "cdadt.conformance", "cdadt.cli"])
+def test_no_modules_import_each_other_in_a_circle(package):
+    inside = {module: targets for module, targets in import_graph().items() if module.startswith(package)}
+    assert circles({module: targets & set(inside) for module, targets in inside.items()}) == []
+
+
+def test_the_circle_finder_finds_a_circle():
+    assert circles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]

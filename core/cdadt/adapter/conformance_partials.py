@@ -8,18 +8,20 @@ no OpenMDAO types to read it.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from types import MappingProxyType
 
 import numpy as np
 import openmdao.api as om
 
-from cdadt.adapter.mission.component import DYNAMIC_PRESSURE, NODE_INPUTS, WING_INPUTS, AerodynamicLoadsComp
+from cdadt.adapter.mission.component import AerodynamicLoadsComp
 from cdadt.models import AerodynamicLoads, FlightCondition, TrapezoidalPlanform
+from cdadt.schema import DYNAMIC_PRESSURE, LOADS_INPUTS
 
 __all__ = ["GRADIENT_INPUTS", "PartialComparison", "compare_drag_partials"]
 
-GRADIENT_INPUTS: dict[str, str] = {name: wired[0] for name, wired in {**NODE_INPUTS, **WING_INPUTS}.items()}
+GRADIENT_INPUTS: Mapping[str, str] = MappingProxyType({name: entry.variable for name, entry in LOADS_INPUTS.items()})
 """Gradient name -> the component input it reaches, OpenConcept's names."""
 
 

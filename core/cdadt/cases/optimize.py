@@ -36,8 +36,10 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
+from cdadt import schema
 from cdadt.cases.band import Band, parse_band
 from cdadt.cases.inputs import AIRCRAFT_INPUTS
+from cdadt.schema import objective_result
 
 __all__ = [
     "CONSTRAINTS",
@@ -53,8 +55,8 @@ __all__ = [
 WING_CASE = "b738_wing.toml"
 """The optimization case shipped inside this package, run by ``cdadt optimize`` without an argument."""
 
-OBJECTIVES: Mapping[str, str] = MappingProxyType({"block_fuel": "kg", "total_fuel": "kg", "mtow": "kg", "oew": "kg"})
-"""The summary quantities an optimization can minimize, and their units."""
+OBJECTIVES: Mapping[str, str] = MappingProxyType({name: objective_result(name).units for name in schema.OBJECTIVES})
+"""The summary quantities an optimization can minimize, and their units (from :data:`cdadt.schema.OBJECTIVES`)."""
 
 THROTTLE_PHASES = (
     "climb",

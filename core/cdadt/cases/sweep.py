@@ -32,6 +32,7 @@ from typing import Any
 
 from cdadt.cases.case import CaseError
 from cdadt.cases.inputs import AIRCRAFT_INPUTS
+from cdadt.schema import RESULT_KEYS, SPAN_KEY
 
 __all__ = [
     "DESIGNS",
@@ -47,7 +48,7 @@ __all__ = [
 DESIGNS = ("full_factorial", "lhs", "list")
 """The designs a sweep can fly: every combination, a Latin hypercube, an explicit list."""
 
-RESULTS = ("mtow_kg", "oew_kg", "block_fuel_kg", "total_fuel_kg", "tofl_m", "span_m")
+RESULTS = (*RESULT_KEYS, SPAN_KEY)
 """The numbers recorded at every point (``cdadt run``'s summary plus the span), any of which ``--plot`` shows."""
 
 

@@ -27,6 +27,7 @@ from cdadt.conformance.panel import (
     PANEL_ZERO_LIFT_DRAG,
 )
 from cdadt.models import AerodynamicLoads, FlightCondition, TrapezoidalPlanform
+from cdadt.schema import PLANFORM_FIELDS
 
 __all__ = [
     "EFFECT_STEP",
@@ -52,8 +53,6 @@ the truncation error of a central difference (step squared) is far below the tol
 EFFECT_STEP = 1e-3
 """Step used to ask whether an input moves CD at all (the sparsity check)."""
 
-_PLANFORM_FIELDS = {"area": "area", "AR": "aspect_ratio", "sweep": "sweep", "taper": "taper"}
-
 
 def input_value(name: str, planform: TrapezoidalPlanform, condition: FlightCondition) -> np.ndarray:
     """Return the panel's value of ``name``: one per point for CL, Mach and altitude, else a scalar."""
@@ -63,7 +62,7 @@ def input_value(name: str, planform: TrapezoidalPlanform, condition: FlightCondi
         return np.array(PANEL_SPAN_EFFICIENCY)
     if name == "CD0":
         return np.array(PANEL_ZERO_LIFT_DRAG)
-    return np.array(getattr(planform, _PLANFORM_FIELDS[name]), dtype=float)
+    return np.array(getattr(planform, PLANFORM_FIELDS[name]), dtype=float)
 
 
 def reference_magnitude(name: str, value: np.ndarray, points: int) -> np.ndarray:
@@ -88,8 +87,8 @@ def drag_coefficient_with(
     elif name == "CD0":
         zero_lift_drag = float(value)
     else:
-        numbers = {field: getattr(planform, field) for field in _PLANFORM_FIELDS.values()}
-        numbers[_PLANFORM_FIELDS[name]] = float(value)
+        numbers = {field: getattr(planform, field) for field in PLANFORM_FIELDS.values()}
+        numbers[PLANFORM_FIELDS[name]] = float(value)
         planform = TrapezoidalPlanform(**numbers)
     built = build(model, planform, span_efficiency=span_efficiency, zero_lift_drag=zero_lift_drag, workspace=workspace)
     return np.array(coefficients_of(built, condition, planform).CD, dtype=float)

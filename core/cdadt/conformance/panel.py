@@ -23,6 +23,7 @@ import numpy as np
 from cdadt.conformance.outcomes import CheckSkipped
 from cdadt.models import AerodynamicLoads, FlightCondition, TrapezoidalPlanform
 from cdadt.models.envelope import envelope_problem, inside_envelope
+from cdadt.schema import PLANFORM_FIELDS, planform_numbers
 
 __all__ = [
     "CD_FLOOR",
@@ -131,9 +132,6 @@ class PanelWing:
             object.__setattr__(self, "condition", panel_condition())
 
 
-_FIELDS = {"area": "area", "AR": "aspect_ratio", "sweep": "sweep", "taper": "taper"}
-
-
 def _envelope(model: type[AerodynamicLoads] | None) -> Mapping[str, Any]:
     if model is None:
         return {}
@@ -149,7 +147,7 @@ def _inside(wing: PanelWing, envelope: Mapping[str, Any]) -> PanelWing | None:
     if not envelope:
         return wing
     planform, condition = wing.planform, wing.condition
-    numbers = {"area": planform.area, "AR": planform.aspect_ratio, "sweep": planform.sweep, "taper": planform.taper}
+    numbers = planform_numbers(planform)
     if not inside_envelope(envelope, numbers).all():
         return None
     keep = inside_envelope(envelope, {name: getattr(condition, name) for name in ("CL", "mach", "altitude")})
@@ -199,7 +197,7 @@ def random_wings(model: type[AerodynamicLoads] | None = None, count: int = RANDO
                 drawn[name] = rng.uniform(low, high, size)
         # Four significant digits, so that the label states the wing exactly.
         planform = TrapezoidalPlanform(
-            **{field: float(f"{drawn[name]:.4g}") for name, field in _FIELDS.items()}  # type: ignore[arg-type]
+            **{field: float(f"{drawn[name]:.4g}") for name, field in PLANFORM_FIELDS.items()}  # type: ignore[arg-type]
         )
         condition = FlightCondition(**{**_POINTS, "mach": np.round(np.sort(drawn["mach"]), 4)})
         label = (

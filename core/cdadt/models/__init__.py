@@ -4,8 +4,9 @@ Imports numpy only, so a model can be written and tested without OpenMDAO, OpenC
 solver installed.
 """
 
+from cdadt.models.buildup import compose
 from cdadt.models.coefficients import AeroCoefficients
-from cdadt.models.composite import CompositeLoads, CompositeWorkspace, compose
+from cdadt.models.composite import CompositeLoads, CompositeWorkspace
 from cdadt.models.errors import LoadsError
 from cdadt.models.loads import AerodynamicLoads, FlightCondition
 from cdadt.models.planform import Planform, TrapezoidalPlanform, WingSection

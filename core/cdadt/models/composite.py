@@ -1,7 +1,7 @@
 r"""Drag buildup: a base model plus increment models, itself a loads model.
 
 In the field, drag is a sum of contributions estimated separately (induced, lift-dependent
-profile, compressibility, ...). :func:`compose` makes that sum a model of its own, so the
+profile, compressibility, ...). :func:`~cdadt.models.compose` makes that sum a model of its own, so the
 adapter, the missions and the conformance suite treat it like any other:
 
 .. math:: C_D = C_{D,\text{base}} + \sum_i \left(C_{D,i} - C_{D_0}\right)
@@ -16,6 +16,7 @@ workspace.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any, ClassVar
@@ -23,13 +24,12 @@ from typing import Any, ClassVar
 import numpy as np
 
 from cdadt.models.coefficients import AeroCoefficients
-from cdadt.models.contract import contract_problems
 from cdadt.models.errors import LoadsError
 from cdadt.models.loads import AerodynamicLoads, FlightCondition
 from cdadt.models.planform import Planform
 from cdadt.models.validation import finite_vector, per_point
 
-__all__ = ["SEPARATOR", "CompositeLoads", "CompositeWorkspace", "compose"]
+__all__ = ["SEPARATOR", "CompositeLoads", "CompositeWorkspace", "combine"]
 
 SEPARATOR = "+"
 """Joins the parts' names into a composite's ``model_name``: ``vortex_lattice+korn_wave``.
@@ -65,7 +65,7 @@ class CompositeWorkspace:
 
 
 class CompositeLoads(AerodynamicLoads):
-    """A base model plus increments; concrete composites are made by :func:`compose`.
+    """A base model plus increments; concrete composites are made by :func:`~cdadt.models.compose`.
 
     Attributes
     ----------
@@ -97,7 +97,7 @@ class CompositeLoads(AerodynamicLoads):
         """
         if not changes:
             return cls
-        return compose(cls.BASE.configured(**changes), *cls.INCREMENTS)
+        return combine((cls.BASE.configured(**changes), *cls.INCREMENTS))
 
     @classmethod
     def new_workspace(cls) -> CompositeWorkspace:
@@ -163,64 +163,22 @@ class CompositeLoads(AerodynamicLoads):
         return totals
 
 
-def compose(base: type[AerodynamicLoads], *increments: type[AerodynamicLoads]) -> type[AerodynamicLoads]:
-    """Return the model whose drag is ``base``'s plus each increment's drag above CD0.
+def combine(parts: Sequence[type[AerodynamicLoads]]) -> type[AerodynamicLoads]:
+    """Return the composite of ``parts`` (the base first), flattening any composite among them.
 
-    Parameters
-    ----------
-    base : type[AerodynamicLoads]
-        Lift, moments and the base drag; already ``configured()`` with its options.
-    *increments : type[AerodynamicLoads]
-        Models of the form CD0 + a term, each already configured. A composite among the parts
-        is flattened into its own parts. With none, ``base`` itself is returned.
-
-    Returns
-    -------
-    type[AerodynamicLoads]
-        A :class:`CompositeLoads` subclass named ``base+increment+...``.
+    The structural half of :func:`~cdadt.models.compose`, which first holds each part to the
+    models contract: every part here is taken to be a valid model already. With one part, that
+    part itself is returned.
 
     Raises
     ------
     LoadsError
-        If a part is not a valid model (its problems are named) or a model appears twice.
-
-    Examples
-    --------
-    >>> from cdadt.models import TrapezoidalPlanform
-    >>> class Parasite(AerodynamicLoads):
-    ...     model_name = "parasite"
-    ...     DRAG_DEPENDS_ON = ("CD0",)
-    ...     def __init__(self, cd0):
-    ...         self.cd0 = cd0
-    ...     @classmethod
-    ...     def build(cls, *, planform, span_efficiency, zero_lift_drag, workspace=None):
-    ...         return cls(zero_lift_drag)
-    ...     def coefficients(self, condition, planform):
-    ...         return AeroCoefficients(CL=condition.CL, CD=self.cd0 + 0 * condition.CL)
-    ...     def drag_gradients(self, condition, planform):
-    ...         zeros = {name: 0 * condition.CL for name in self.GRADIENT_NAMES}
-    ...         return {**zeros, "CD0": 1 + 0 * condition.CL}
-    >>> class Doubled(Parasite):
-    ...     model_name = "doubled"
-    ...     def coefficients(self, condition, planform):
-    ...         return AeroCoefficients(CL=condition.CL, CD=2 * self.cd0 + 0 * condition.CL)
-    ...     def drag_gradients(self, condition, planform):
-    ...         return {**super().drag_gradients(condition, planform), "CD0": 2 + 0 * condition.CL}
-    >>> model = compose(Parasite, Doubled)
-    >>> model.model_name, model.DRAG_DEPENDS_ON
-    ('parasite+doubled', ('CD0',))
-    >>> wing = TrapezoidalPlanform(area=124.6, aspect_ratio=9.45)
-    >>> built = model.build(planform=wing, span_efficiency=0.8, zero_lift_drag=0.02, workspace=model.new_workspace())
-    >>> condition = FlightCondition(CL=0.5, mach=0.78)
-    >>> float(built.coefficients(condition, wing).CD[0]), float(built.drag_gradients(condition, wing)["CD0"][0])
-    (0.04, 2.0)
+        If a model appears twice, or the parts' envelopes have no common range.
     """
-    parts: list[type[AerodynamicLoads]] = []
-    for part in (base, *increments):
-        problems = contract_problems(part) if not (isinstance(part, type) and issubclass(part, CompositeLoads)) else []
-        if problems:
-            raise LoadsError(f"{getattr(part, 'model_name', part)!r} cannot be composed: {'; '.join(problems)}")
-        parts.extend(part.parts() if issubclass(part, CompositeLoads) else (part,))
+    flat: list[type[AerodynamicLoads]] = []
+    for part in parts:
+        flat.extend(part.parts() if issubclass(part, CompositeLoads) else (part,))
+    parts = flat
     names = [part.model_name for part in parts]
     joined = SEPARATOR.join(names)
     repeated = sorted({name for name in names if names.count(name) > 1})

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import inspect
 
+from cdadt.models.composite import SEPARATOR, CompositeLoads
 from cdadt.models.envelope import envelope_problem as _envelope_problem
 from cdadt.models.loads import AerodynamicLoads
 
@@ -35,8 +36,6 @@ def model_name_problem(cls: type[AerodynamicLoads]) -> str | None:
     name = getattr(cls, "model_name", None)
     if not isinstance(name, str) or not name:
         return f"{cls.__qualname__}.model_name must be a non-empty string, got {name!r}"
-    from cdadt.models.composite import SEPARATOR, CompositeLoads  # composite imports this module
-
     # A composite is named by its parts, joined by "+"; every other model by one identifier.
     composite = isinstance(cls, type) and issubclass(cls, CompositeLoads)
     parts = name.split(SEPARATOR) if composite else [name]

@@ -40,6 +40,7 @@ from cdadt.adapter.mission.analysis import BLOCK_FUEL, MTOW, OEW, TOFL, TOTAL_FU
 from cdadt.adapter.solve.study import Progress, Study, StudyResult, _profile, _scalar, envelope_warnings
 from cdadt.cases import AIRCRAFT_INPUTS, Band, Case, CaseError, OptimizeSettings
 from cdadt.cases.optimize import CONSTRAINTS, OBJECTIVES
+from cdadt.schema import LOADS_INPUTS, PLANFORM_FIELDS, WING_AREA, WING_ASPECT_RATIO, objective_result
 
 __all__ = [
     "ACTIVE_TOL",
@@ -59,20 +60,16 @@ SPAN = "wing_span.span"
 """The wing span output the ``span`` constraint reads."""
 
 WING = {
-    "area": ("ac|geom|wing|S_ref", "m**2"),
-    "aspect_ratio": ("ac|geom|wing|AR", None),
-    "sweep": ("ac|geom|wing|c4sweep", "deg"),
-    "taper": ("ac|geom|wing|taper", None),
+    LOADS_INPUTS[name].planform_field: (LOADS_INPUTS[name].variable, LOADS_INPUTS[name].units)
+    for name in PLANFORM_FIELDS
 }
 """Planform argument -> (aircraft input, units): the wing drawn before and after."""
-
-OBJECTIVE_PATHS = {"block_fuel": BLOCK_FUEL, "total_fuel": TOTAL_FUEL, "mtow": MTOW, "oew": OEW}
 
 
 def response_path(name: str) -> str:
     """Return the model path of an objective or constraint name of :mod:`cdadt.cases.optimize`."""
-    if name in OBJECTIVE_PATHS:
-        return OBJECTIVE_PATHS[name]
+    if name in OBJECTIVES:
+        return objective_result(name).variable
     if name == "tofl":
         return TOFL
     if name == "span":
@@ -318,7 +315,7 @@ class OptimizationStudy(Study):
         model.add_subsystem(
             "wing_span",
             WingSpanComp(),
-            promotes_inputs=[("S_ref", "ac|geom|wing|S_ref"), ("AR", "ac|geom|wing|AR")],
+            promotes_inputs=[("S_ref", WING_AREA), ("AR", WING_ASPECT_RATIO)],
         )
         for name, band in settings.design.items():
             scaling = {"ref0": band.lower, "ref": band.upper} if driver_settings.design_scaling == "band" else {}
@@ -447,7 +444,7 @@ class OptimizationStudy(Study):
         initial_objective = _scalar(self.problem, response_path(settings.objective), objective_units)
         if ran:
             initial_objective = evaluations[0].objective
-        final_objective = math.nan if optimum is None else getattr(optimum, _SUMMARY[settings.objective])
+        final_objective = math.nan if optimum is None else getattr(optimum, objective_result(settings.objective).key)
         kkt = kkt_residual(driver) if ran and optimum is not None else (math.nan, math.nan)
         return OptimizationResult(
             model=self.model.model_name,
@@ -524,8 +521,6 @@ class OptimizationStudy(Study):
 
 
 _OBJECT_OPTIONS = ("loads_model", "model", "workspace", "aircraft_model", "aircraft")
-
-_SUMMARY = {"block_fuel": "block_fuel_kg", "total_fuel": "total_fuel_kg", "mtow": "mtow_kg", "oew": "oew_kg"}
 
 
 def _units(band: Band, name: str) -> str | None:

@@ -47,6 +47,8 @@ from openmdao.utils.units import convert_units
 from cdadt.adapter.solve.study import Study, check_units
 from cdadt.cases import Case, CaseError, parse_case
 from cdadt.cases.sweep import RESULTS, SweepBand, SweepLimits, SweepSettings
+from cdadt.schema import RESULTS as SCHEMA_RESULTS
+from cdadt.schema import SPAN_KEY, WING_AREA, WING_ASPECT_RATIO
 
 __all__ = [
     "POINT",
@@ -63,7 +65,7 @@ __all__ = [
 POINT = "point"
 """The design variable holding a point's index in the design: how a record names its points."""
 
-_UNITS = {"mtow_kg": "kg", "oew_kg": "kg", "block_fuel_kg": "kg", "total_fuel_kg": "kg", "tofl_m": "m", "span_m": "m"}
+_UNITS = {**{key: entry.units for key, entry in SCHEMA_RESULTS.items()}, SPAN_KEY: "m"}
 _PLAN = "plan.json"
 Progress = Callable[[str], None]
 
@@ -593,9 +595,9 @@ def _describe(point: Mapping[str, float]) -> str:
 
 def _span(case: Case) -> float:
     aircraft = case.aircraft_inputs()
-    area = aircraft["ac|geom|wing|S_ref"]
+    area = aircraft[WING_AREA]
     area_m2 = convert_units(area.value, area.units, "m**2")
-    return math.sqrt(area_m2 * aircraft["ac|geom|wing|AR"].value)
+    return math.sqrt(area_m2 * aircraft[WING_ASPECT_RATIO].value)
 
 
 def _check_band_units(bands: Sequence[SweepBand], source: str) -> None:

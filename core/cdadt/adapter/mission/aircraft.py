@@ -19,6 +19,7 @@ from openconcept.utilities import AddSubtractComp, ElementMultiplyDivideComp, In
 
 from cdadt.adapter.mission.component import AerodynamicLoadsComp
 from cdadt.models import AerodynamicLoads
+from cdadt.schema import DYNAMIC_PRESSURE, LOADS_INPUTS
 
 __all__ = ["TAKEOFF_PHASES", "JetTransportAircraft", "aircraft_factory"]
 
@@ -51,16 +52,10 @@ _ZERO_LIFT_DRAG_INPUTS = (
 # The flap increment of the takeoff configuration reads these two as well.
 _TAKEOFF_ONLY_INPUTS = ("ac|aero|takeoff_flap_deg", "ac|geom|wing|c4sweep")
 
+# Every loads input but CD0, which the zero-lift drag buildup computes in the phase.
 _LOADS_INPUTS = (
-    "fltcond|CL",
-    "fltcond|q",
-    "fltcond|M",
-    "fltcond|h",
-    "ac|geom|wing|S_ref",
-    "ac|geom|wing|AR",
-    "ac|geom|wing|c4sweep",
-    "ac|geom|wing|taper",
-    "ac|aero|polar|e",
+    DYNAMIC_PRESSURE,
+    *(entry.variable for entry in LOADS_INPUTS.values() if entry.name != "CD0"),
 )
 
 

@@ -22,7 +22,8 @@ from openconcept.utilities import AddSubtractComp
 from openconcept.weights import JetTransportEmptyWeight
 
 from cdadt.adapter.mission.aircraft import aircraft_factory
-from cdadt.cases import AIRCRAFT_INPUTS, PHASES, MissionProfile, Quantity, load_case
+from cdadt.cases import PHASES, MissionProfile, Quantity, load_case
+from cdadt.schema import AIRCRAFT_INPUTS, RESULTS, WING_AREA, WING_ASPECT_RATIO, WING_TAPER
 
 __all__ = [
     "BLOCK_FUEL",
@@ -37,13 +38,13 @@ __all__ = [
     "set_takeoff_guesses",
 ]
 
-MTOW = "ac|weights|MTOW"
-OEW = "ac|weights|OEW"
-BLOCK_FUEL = "mission.descent.fuel_burn_integ.fuel_burn_final"
+MTOW = RESULTS["mtow_kg"].variable
+OEW = RESULTS["oew_kg"].variable
+BLOCK_FUEL = RESULTS["block_fuel_kg"].variable
 """Fuel burned from brake release to the end of the descent."""
-TOTAL_FUEL = "mission.loiter.fuel_burn_integ.fuel_burn_final"
+TOTAL_FUEL = RESULTS["total_fuel_kg"].variable
 """Fuel including the reserve climb, cruise, descent and loiter: what the MTOW closure carries."""
-TOFL = "mission.bfl.distance_continue"
+TOFL = RESULTS["tofl_m"].variable
 """Balanced field length (the continued-takeoff distance, equal to the aborted one when solved)."""
 
 _EMPTY_WEIGHT_INPUTS = (
@@ -144,22 +145,22 @@ class SizingMissionAnalysis(om.Group):
             "wing_MAC",
             WingMACTrapezoidal(),
             promotes_inputs=[
-                ("S_ref", "ac|geom|wing|S_ref"),
-                ("AR", "ac|geom|wing|AR"),
-                ("taper", "ac|geom|wing|taper"),
+                ("S_ref", WING_AREA),
+                ("AR", WING_ASPECT_RATIO),
+                ("taper", WING_TAPER),
             ],
             promotes_outputs=[("MAC", "ac|geom|wing|MAC")],
         )
         self.add_subsystem(
             "vstab_area",
             VStabVolumeCoefficientSizing(),
-            promotes_inputs=["ac|geom|wing|S_ref", "ac|geom|wing|AR", "ac|geom|vstab|c4_to_wing_c4"],
+            promotes_inputs=[WING_AREA, WING_ASPECT_RATIO, "ac|geom|vstab|c4_to_wing_c4"],
             promotes_outputs=["ac|geom|vstab|S_ref"],
         )
         self.add_subsystem(
             "hstab_area",
             HStabVolumeCoefficientSizing(),
-            promotes_inputs=["ac|geom|wing|S_ref", "ac|geom|wing|MAC", "ac|geom|hstab|c4_to_wing_c4"],
+            promotes_inputs=[WING_AREA, "ac|geom|wing|MAC", "ac|geom|hstab|c4_to_wing_c4"],
             promotes_outputs=["ac|geom|hstab|S_ref"],
         )
         for name, length, diameter, area in (

@@ -16,30 +16,12 @@ import openmdao.api as om
 from cdadt.models import AeroCoefficients, AerodynamicLoads, FlightCondition, LoadsError, TrapezoidalPlanform
 from cdadt.models.contract import contract_problems
 from cdadt.models.errors import numpy_failure
+from cdadt.schema import DYNAMIC_PRESSURE, NODE_INPUTS, WING_INPUTS
 
-__all__ = ["NODE_INPUTS", "WING_INPUTS", "AerodynamicLoadsComp"]
+__all__ = ["DYNAMIC_PRESSURE", "NODE_INPUTS", "WING_INPUTS", "AerodynamicLoadsComp"]
 
-NODE_INPUTS: dict[str, tuple[str, str | None]] = {
-    "CL": ("fltcond|CL", None),
-    "CD0": ("CD0", None),
-    "mach": ("fltcond|M", None),
-    "altitude": ("fltcond|h", "m"),
-}
-"""Gradient name -> (input, units) for the inputs given at every node."""
-
-WING_INPUTS: dict[str, tuple[str, str | None]] = {
-    "area": ("ac|geom|wing|S_ref", "m**2"),
-    "AR": ("ac|geom|wing|AR", None),
-    "sweep": ("ac|geom|wing|c4sweep", "deg"),
-    "taper": ("ac|geom|wing|taper", None),
-    "e": ("ac|aero|polar|e", None),
-}
-"""Gradient name -> (input, units) for the scalar wing and polar inputs.
-
-The units are those ``drag_gradients`` is stated per: square metres and degrees.
-"""
-
-DYNAMIC_PRESSURE = "fltcond|q"
+# The component's inputs are the schema's loads inputs (read-only mappings): gradient name ->
+# (input, units), the units those ``drag_gradients`` is stated per (square metres and degrees).
 
 # Defaults only matter for a component used on its own; the mission connects every input.
 _DEFAULTS = {"fltcond|M": 0.0, "fltcond|h": 0.0, "ac|geom|wing|c4sweep": 0.0}

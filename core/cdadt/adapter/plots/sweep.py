@@ -13,16 +13,13 @@ from pathlib import Path
 import numpy as np
 
 from cdadt.adapter.drivers.sweep import SweepOutcome
+from cdadt.schema import RESULTS, SPAN_KEY
 
 __all__ = ["plot_sweep"]
 
 _LABELS = {
-    "mtow_kg": "MTOW (kg)",
-    "oew_kg": "OEW (kg)",
-    "block_fuel_kg": "Block fuel (kg)",
-    "total_fuel_kg": "Total fuel with reserves (kg)",
-    "tofl_m": "Takeoff field length (m)",
-    "span_m": "Wing span (m)",
+    **{key: f"{entry.label[0].upper()}{entry.label[1:]} ({entry.units})" for key, entry in RESULTS.items()},
+    SPAN_KEY: "Wing span (m)",
 }
 
 
