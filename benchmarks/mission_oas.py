@@ -44,7 +44,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from mission_vortex_lattice import Stopwatch, fly_vlm_drag_polar, relative_residual
 
 from cdadt.adapter import Study
-from cdadt.adapter.mission.analysis import BLOCK_FUEL, MTOW, convergence_stages, set_stage, set_takeoff_guesses
+from cdadt.adapter.mission.analysis import BLOCK_FUEL, MTOW
+from cdadt.adapter.solve.stages import convergence_stages, set_stage, set_takeoff_guesses
 from cdadt.cases import load_case
 from cdadt.models import FlightCondition, TrapezoidalPlanform
 

@@ -45,7 +45,8 @@ from openconcept.examples.B738_sizing import run_738_sizing_analysis
 from openconcept.mission import FullMissionWithReserve
 
 from cdadt.adapter import JetTransportAircraft, SizingMissionAnalysis, Study
-from cdadt.adapter.mission.analysis import BLOCK_FUEL, MTOW, convergence_stages, set_stage, set_takeoff_guesses
+from cdadt.adapter.mission.analysis import BLOCK_FUEL, MTOW
+from cdadt.adapter.solve.stages import convergence_stages, set_stage, set_takeoff_guesses
 from cdadt.cases import load_case
 
 # The mesh of OpenConcept's B738_VLM_drag example (also VLMDragPolar's defaults).

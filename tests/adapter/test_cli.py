@@ -120,7 +120,7 @@ def test_plot_without_suffix_writes_and_reports_png(tmp_path):
     import numpy as np
 
     from cdadt.adapter.plots.profile import check_plot_path, plot_profile
-    from cdadt.adapter.solve.study import StudyResult
+    from cdadt.adapter.solve.result import StudyResult
 
     assert check_plot_path(tmp_path / "profile") == tmp_path / "profile.png"
     line = {key: np.linspace(0.0, 1.0, 3) for key in ("range_nmi", "altitude_ft", "mach", "CL", "drag_N")}

@@ -141,7 +141,7 @@ def test_kkt_residual_is_large_away_from_the_optimum(polar):
     study.problem.set_val("ac|geom|wing|S_ref", 124.6, units="m**2")
     study.problem.set_val("ac|geom|wing|c4sweep", 25.0, units="deg")
     study.problem.run_model()
-    _, relative = kkt_residual(study.driver)
+    _, relative = kkt_residual(study.problem)
     assert relative > 0.5
 
 
@@ -211,8 +211,7 @@ def test_a_failed_evaluation_is_backed_off_from_and_recorded(polar, tmp_path):
     # dies); the back-off driver turns it into a point SLSQP retreats from, and still converges.
     _, reference, _ = polar
     path = tmp_path / "refusing.sql"
-    study = OptimizationStudy(wing_case(), record=path)
-    study.model = RefusingPolar
+    study = OptimizationStudy(wing_case(), model=RefusingPolar, record=path)
     result = study.optimize()
     assert result.failed_evaluations >= 1
     failed = [e for e in result.evaluations if e.failure is not None]

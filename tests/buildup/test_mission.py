@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from cdadt.adapter import AerodynamicLoadsComp, Study
-from cdadt.adapter.mission.analysis import convergence_stages
+from cdadt.adapter.solve.stages import convergence_stages
 from cdadt.cases import load_case
 from cdadt.models import CompositeLoads, CompositeWorkspace
 

@@ -104,7 +104,7 @@ def _run(args: argparse.Namespace, stdout: TextIO) -> int:
 
 def _refusal(args: argparse.Namespace, exc: Exception) -> dict[str, Any]:
     """Return the JSON document of a run that could not start or finish: no results, the error."""
-    from cdadt.adapter.solve.study import StudyResult
+    from cdadt.adapter.solve.result import StudyResult
 
     document: dict[str, Any] = dict.fromkeys(StudyResult.SUMMARY_KEYS)
     document.update(model=args.model, converged=False, error=str(exc))

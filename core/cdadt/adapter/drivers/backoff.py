@@ -17,21 +17,20 @@ The record marks failed iterates (``case.success`` 0, ``case.msg`` the reason).
 from __future__ import annotations
 
 import math
-import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import openmdao.api as om
-from openmdao.core.constants import INF_BOUND
+
+from cdadt.adapter.openmdao_internals import INF_BOUND, LINEAR_SOLVER_FAILURES, ScipyDriverHooks
+from cdadt.adapter.solve.continuation import MissionState, capture_state, restore_state
 
 __all__ = ["FAILURE_MARGIN", "BackOffScipyDriver", "Evaluation", "FailedDesignError"]
 
 FAILURE_MARGIN = 1.0
 """How much worse than the last converged point a failed evaluation is reported, in scaled units."""
-
-_LINEAR_SOLVER_FAILURES = ("Singular entry found", "is not full rank", "NaN entries found")
 
 
 class FailedDesignError(RuntimeError):
@@ -83,7 +82,7 @@ class Evaluation:
     failure: str | None = None
 
 
-class BackOffScipyDriver(om.ScipyOptimizeDriver):
+class BackOffScipyDriver(ScipyDriverHooks):
     """OpenMDAO's ``ScipyOptimizeDriver`` that lets SciPy back off from a failed evaluation.
 
     See the module docstring for what a failed evaluation is and what SciPy is told. The driver
@@ -115,7 +114,7 @@ class BackOffScipyDriver(om.ScipyOptimizeDriver):
         self.initial_constraints: dict[str, np.ndarray] = {}
         self.labels: dict[str, str] = {}
         self._failure: str | None = None
-        self._good: tuple[np.ndarray, float] | None = None
+        self._good: tuple[MissionState, float] | None = None
 
     def run(self) -> bool:
         """Run the optimization; return True if it failed (as the base class does)."""
@@ -125,15 +124,15 @@ class BackOffScipyDriver(om.ScipyOptimizeDriver):
         self._good = None
         return super().run()
 
-    def _run_solve_nonlinear(self) -> None:
-        # The one place the mission is solved: turn the failures a design can cause into a flag.
+    def solve_model(self) -> None:
+        """Solve the mission; turn the failures a design can cause into a flag, not an error."""
         self._failure = None
         try:
-            super()._run_solve_nonlinear()
+            super().solve_model()
         except om.AnalysisError as exc:
             self._failure = f"the mission did not converge: {exc}"
         except RuntimeError as exc:
-            if not any(text in str(exc) for text in _LINEAR_SOLVER_FAILURES):
+            if not any(text in str(exc) for text in LINEAR_SOLVER_FAILURES):
                 raise
             self._failure = f"the mission's Jacobian cannot be solved: {exc}"
         if self._failure is None:
@@ -141,37 +140,37 @@ class BackOffScipyDriver(om.ScipyOptimizeDriver):
             if not all(np.all(np.isfinite(value)) for value in values):
                 self._failure = "the mission converged to non-finite values"
         if self._failure is not None and self._good is None:
-            raise FailedDesignError(self._design(), f"the starting design fails: {self._failure}")
+            raise FailedDesignError(self.design(), f"the starting design fails: {self._failure}")
         if self._failure is None:
             objective = float(next(iter(self.get_objective_values().values())).item())
-            self._good = (self._problem().model._outputs.asarray(copy=True), objective)
+            self._good = (capture_state(self.problem()), objective)
         self._report()
 
-    def _objfunc(self, x_new: np.ndarray) -> float:
+    def objective(self, x_new: np.ndarray) -> float:
+        """Evaluate the design; answer a failed one as worse than the last converged point."""
         if self._failure is not None and self._good is not None:
-            # Newton starts from the last converged mission, not from the diverged iterate. (The
-            # solver's own restart_from_successful would also restore the design variables.)
-            self._problem().model._outputs.set_val(self._good[0])
-        value = super()._objfunc(x_new)
-        if self._failure is None or self._exc_info is not None or self._good is None:
+            # Newton starts from the last converged mission, not from the diverged iterate; the
+            # design variables restored with it are set to x_new next.
+            restore_state(self.problem(), self._good[0])
+        value = super().objective(x_new)
+        if self._failure is None or self.stopping or self._good is None:
             return value
-        self._con_cache = self._infeasible_constraints()
+        self.answer_constraints(self._infeasible_constraints())
         good = self._good[1]
         return good + FAILURE_MARGIN * max(1.0, abs(good))
 
-    def _gradfunc(self, x_new: np.ndarray) -> np.ndarray:
+    def gradient(self, x_new: np.ndarray) -> np.ndarray:
+        """Return the gradient; at a failed point SciPy accepted, stop the run naming the design."""
         if self._failure is not None:
             # SciPy accepted a point it was told is worse and infeasible: it cannot recover.
-            try:
-                raise FailedDesignError(self._design(), self._failure)
-            except FailedDesignError:
-                self._exc_info = sys.exc_info()
+            self.stop_after_scipy(FailedDesignError(self.design(), self._failure))
             return np.zeros(len(x_new))
         self.gradient_evaluations += 1
-        return super()._gradfunc(x_new)
+        return super().gradient(x_new)
 
-    def _get_recorder_metadata(self, case_name: str) -> dict[str, Any]:
-        metadata = super()._get_recorder_metadata(case_name)
+    def recorder_metadata(self, case_name: str) -> dict[str, Any]:
+        """Mark a failed iterate in the record: ``success`` 0 and why, as ``msg``."""
+        metadata = super().recorder_metadata(case_name)
         if self._failure is not None:
             metadata["success"] = 0
             metadata["msg"] = self._failure
@@ -180,7 +179,7 @@ class BackOffScipyDriver(om.ScipyOptimizeDriver):
     def _infeasible_constraints(self) -> dict[str, np.ndarray]:
         """Scaled constraint values one reference beyond every limit."""
         values = {}
-        for name, meta in self._cons.items():
+        for name, meta in self.problem().model.get_constraints().items():
             upper, lower = np.asarray(meta["upper"], dtype=float), np.asarray(meta["lower"], dtype=float)
             if meta["equals"] is not None:
                 value = np.asarray(meta["equals"], dtype=float) + FAILURE_MARGIN
@@ -191,7 +190,8 @@ class BackOffScipyDriver(om.ScipyOptimizeDriver):
             values[name] = np.array(np.broadcast_to(value, (meta["size"],)), dtype=float)
         return values
 
-    def _design(self) -> dict[str, float]:
+    def design(self) -> dict[str, float]:
+        """Return the current design: design variable -> value, in its band's units."""
         values = self.get_design_var_values(driver_scaling=False)
         return {name: float(np.asarray(value).item()) for name, value in values.items()}
 
@@ -208,7 +208,7 @@ class BackOffScipyDriver(om.ScipyOptimizeDriver):
         evaluation = Evaluation(
             number=len(self.evaluations),
             iteration=self.gradient_evaluations,
-            design=self._design(),
+            design=self.design(),
             objective=objective,
             worst_violation=worst,
             worst_constraint=which,

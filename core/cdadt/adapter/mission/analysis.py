@@ -3,16 +3,13 @@
 :class:`SizingMissionAnalysis` is OpenConcept's B738 sizing analysis (geometry estimates,
 ``JetTransportEmptyWeight``, the MTOW = OEW + payload + fuel closure and
 ``FullMissionWithReserve``) with the aircraft of :mod:`cdadt.adapter.mission.aircraft`, so its drag
-comes from an installed loads model. :func:`convergence_stages` and :func:`set_stage` fly a case's
-mission profile with the staged start that example uses to get its Newton solver to converge.
+comes from an installed loads model. How a case's mission profile is flown on it is :mod:`cdadt.adapter.solve.stages`.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
 
-import numpy as np
 import openmdao.api as om
 from openconcept.aerodynamics import CleanCLmax, FlapCLmax
 from openconcept.geometry import CylinderSurfaceArea, WingMACTrapezoidal
@@ -22,7 +19,7 @@ from openconcept.utilities import AddSubtractComp
 from openconcept.weights import JetTransportEmptyWeight
 
 from cdadt.adapter.mission.aircraft import aircraft_factory
-from cdadt.cases import PHASES, MissionProfile, Quantity, load_case
+from cdadt.cases import Quantity, load_case
 from cdadt.schema import AIRCRAFT_INPUTS, RESULTS, WING_AREA, WING_ASPECT_RATIO, WING_TAPER
 
 __all__ = [
@@ -32,10 +29,6 @@ __all__ = [
     "TOFL",
     "TOTAL_FUEL",
     "SizingMissionAnalysis",
-    "Stage",
-    "convergence_stages",
-    "set_stage",
-    "set_takeoff_guesses",
 ]
 
 MTOW = RESULTS["mtow_kg"].variable
@@ -219,72 +212,3 @@ class SizingMissionAnalysis(om.Group):
         self.set_input_defaults(MTOW, 50e3, units="kg")
         for fuel in ("MTOW_calc.W_fuel", "empty_weight.ac|weights|W_fuel_max"):
             self.set_input_defaults(fuel, 30e3, units="kg")
-
-
-@dataclass(frozen=True)
-class Stage:
-    """One solve of the staged start: the mission values that differ from stage to stage."""
-
-    description: str
-    cruise_altitude_ft: float
-    reserve_altitude_ft: float
-    range_nmi: float
-    reserve_range_nmi: float
-    descent_vertical_speed_ft_min: tuple[float, float]
-
-
-# The gentle mission B738_sizing converges first; a case never flies it longer or higher than its own.
-_WARM_UP = Stage("warm-up", 5000.0, 1000.0, 500.0, 100.0, (-800.0, -800.0))
-
-
-def convergence_stages(mission: MissionProfile) -> tuple[Stage, ...]:
-    """Return the three solves that reach ``mission``: warm-up, gentle descent, the profile itself.
-
-    The Newton solver does not converge the full B738 mission from a cold start; OpenConcept's
-    example first solves a short, low mission, then the intended one with a gentle descent, then
-    the intended descent. These are the same three solves, with the warm-up capped at the case's
-    own altitudes and ranges.
-    """
-    descent = mission.phases["descent"].vertical_speed_ft_min
-    warm_up = Stage(
-        description=_WARM_UP.description,
-        cruise_altitude_ft=min(_WARM_UP.cruise_altitude_ft, mission.cruise_altitude_ft),
-        reserve_altitude_ft=min(_WARM_UP.reserve_altitude_ft, mission.reserve_altitude_ft),
-        range_nmi=min(_WARM_UP.range_nmi, mission.range_nmi),
-        reserve_range_nmi=min(_WARM_UP.reserve_range_nmi, mission.reserve_range_nmi),
-        descent_vertical_speed_ft_min=_WARM_UP.descent_vertical_speed_ft_min,
-    )
-    target = {
-        "cruise_altitude_ft": mission.cruise_altitude_ft,
-        "reserve_altitude_ft": mission.reserve_altitude_ft,
-        "range_nmi": mission.range_nmi,
-        "reserve_range_nmi": mission.reserve_range_nmi,
-    }
-    return (
-        warm_up,
-        Stage("full mission, gentle descent", **target, descent_vertical_speed_ft_min=(-800.0, -800.0)),
-        Stage("full mission", **target, descent_vertical_speed_ft_min=descent),
-    )
-
-
-def set_stage(problem: om.Problem, mission: MissionProfile, stage: Stage) -> None:
-    """Set every mission input of ``problem`` for one stage of flying ``mission``."""
-    nn = mission.num_nodes
-    for phase in PHASES:
-        profile = mission.phases[phase]
-        vertical_speed = stage.descent_vertical_speed_ft_min if phase == "descent" else profile.vertical_speed_ft_min
-        problem.set_val(f"mission.{phase}.fltcond|vs", np.linspace(*vertical_speed, nn), units="ft/min")
-        problem.set_val(f"mission.{phase}.fltcond|Ueas", np.linspace(*profile.eas_kn, nn), units="kn")
-    problem.set_val("mission.cruise|h0", stage.cruise_altitude_ft, units="ft")
-    problem.set_val("mission.reserve|h0", stage.reserve_altitude_ft, units="ft")
-    problem.set_val("mission.mission_range", stage.range_nmi, units="nmi")
-    problem.set_val("mission.reserve_range", stage.reserve_range_nmi, units="nmi")
-    problem.set_val("mission.loiter|h0", mission.loiter_altitude_ft, units="ft")
-    problem.set_val("mission.loiter_duration", mission.loiter_duration_min, units="min")
-
-
-def set_takeoff_guesses(problem: om.Problem, mission: MissionProfile) -> None:
-    """Set the starting speeds of the takeoff ground rolls, which the solver then moves."""
-    guess = np.full(mission.num_nodes, mission.takeoff_speed_guess_kn)
-    for phase in ("v0v1", "v1vr", "v1v0"):
-        problem.set_val(f"mission.{phase}.fltcond|Utrue", guess, units="kn")

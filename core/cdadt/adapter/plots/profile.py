@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from cdadt.adapter.solve.study import StudyResult
+from cdadt.adapter.solve.result import StudyResult
 
 __all__ = ["check_plot_path", "plot_profile"]
 

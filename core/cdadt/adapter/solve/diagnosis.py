@@ -21,7 +21,6 @@ sits on one (every fuel-burn integral starts at its lower bound, zero).
 
 from __future__ import annotations
 
-import re
 import warnings
 from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass, field
@@ -31,10 +30,9 @@ import numpy as np
 import openmdao.api as om
 from openmdao.utils.om_warnings import SolverWarning
 
-__all__ = ["BoundHit", "BoundWatch", "Diagnosis", "NaNOrigin", "diagnose"]
+from cdadt.adapter.openmdao_internals import BOUND_WARNING, NEWTON_LIMIT, initial_residual_norm
 
-_BOUND_WARNING = re.compile(r"^'(?P<name>[^']+)' exceeds (?P<side>upper|lower) bounds")
-_NEWTON_LIMIT = re.compile(r"failed to converge in (?P<iterations>\d+) iterations")
+__all__ = ["BoundHit", "BoundWatch", "Diagnosis", "NaNOrigin", "diagnose"]
 
 
 @dataclass(frozen=True)
@@ -153,12 +151,13 @@ class BoundWatch:
     the set of ``(variable, side)`` pairs pushed past a bound in each of the solve's last
     :attr:`PERSISTENCE` line searches: a wall the solver keeps running into, not a bound an
     early, rough Newton step crossed once. It switches on the line search's
-    ``print_bound_enforce`` for the duration and reads the warnings that option issues; every
-    other warning is shown as usual.
+    ``print_bound_enforce`` for the duration and records the warnings of the solve
+    (``warnings.catch_warnings``); those that option issues (and the line search's "stalled"
+    notes) it reads, every other warning is shown as usual when the block ends.
 
-    The line searches are told apart by the ``searches`` counter of
-    :class:`~cdadt.adapter.solve.linesearch.BacktrackOnAnalysisError`; with another line search,
-    every variable pushed at any time counts.
+    The line searches are told apart by the ``searches`` counter and ``on_search`` observers of
+    :class:`~cdadt.adapter.solve.linesearch.BacktrackOnAnalysisError`; with another line
+    search, every variable pushed at any time counts.
     """
 
     PERSISTENCE = 3
@@ -166,40 +165,57 @@ class BoundWatch:
 
     def __init__(self, problem: om.Problem) -> None:
         self._linesearch = getattr(problem.model.nonlinear_solver, "linesearch", None)
-        self._by_search: dict[int, set[tuple[str, str]]] = {}
         self.pushed: set[tuple[str, str]] = set()
 
     def __enter__(self) -> BoundWatch:
         self._start = getattr(self._linesearch, "searches", None)
+        self._marks: list[tuple[int, int]] = []  # (line search number, warnings recorded before it)
         if self._linesearch is not None:
             self._previous = self._linesearch.options["print_bound_enforce"]
             self._linesearch.options["print_bound_enforce"] = True
-        self._catcher = warnings.catch_warnings()
-        self._catcher.__enter__()
+        self._observers = getattr(self._linesearch, "on_search", None)
+        if self._observers is not None:
+            self._observers.append(self._mark)
+        self._catcher = warnings.catch_warnings(record=True)
+        self._log = self._catcher.__enter__()
         warnings.simplefilter("always", SolverWarning)
-        self._show = warnings.showwarning
-        warnings.showwarning = self._record
         return self
 
-    def _record(self, message: Warning | str, category: type[Warning], *args: Any, **kwargs: Any) -> None:
-        match = _BOUND_WARNING.match(str(message)) if issubclass(category, SolverWarning) else None
-        if match:
-            search = getattr(self._linesearch, "searches", 0)
-            self._by_search.setdefault(search, set()).add((match["name"], match["side"]))
-        elif not (issubclass(category, SolverWarning) and "stalled" in str(message)):
-            self._show(message, category, *args, **kwargs)
+    def _mark(self, search: int) -> None:
+        self._marks.append((search, len(self._log)))
 
     def __exit__(self, *exc: object) -> None:
         self._catcher.__exit__(*exc)
+        if self._observers is not None:
+            self._observers.remove(self._mark)
         if self._linesearch is not None:
             self._linesearch.options["print_bound_enforce"] = self._previous
+        by_search: dict[int, set[tuple[str, str]]] = {}
+        for index, caught in enumerate(self._log):
+            text, category = str(caught.message), caught.category
+            match = BOUND_WARNING.match(text) if issubclass(category, SolverWarning) else None
+            if match:
+                by_search.setdefault(self._search_at(index), set()).add((match["name"], match["side"]))
+            elif not (issubclass(category, SolverWarning) and "stalled" in text):
+                warnings.showwarning(
+                    caught.message, caught.category, caught.filename, caught.lineno, caught.file, caught.line
+                )
         if self._start is None:
-            self.pushed = set().union(*self._by_search.values())
+            self.pushed = set().union(*by_search.values())
             return
         last = self._linesearch.searches
         recent = range(max(self._start + 1, last - self.PERSISTENCE + 1), last + 1)
         if len(recent) == self.PERSISTENCE:
-            self.pushed = set.intersection(*(self._by_search.get(search, set()) for search in recent))
+            self.pushed = set.intersection(*(by_search.get(search, set()) for search in recent))
+
+    def _search_at(self, index: int) -> int:
+        """Return the line search the ``index``-th recorded warning was issued in."""
+        search = self._start or 0
+        for number, position in self._marks:
+            if position > index:
+                break
+            search = number
+        return search
 
 
 def diagnose(
@@ -242,7 +258,7 @@ def diagnose(
     if bounds:
         message, advice = _bound_words(bounds)
         return Diagnosis("bound", message, advice, text, bounds, None, residual, initial)
-    if text is not None and _NEWTON_LIMIT.search(text) is None:
+    if text is not None and NEWTON_LIMIT.search(text) is None:
         return Diagnosis(
             "model_error",
             f"the analysis refused a state: {text}",
@@ -254,7 +270,7 @@ def diagnose(
             residual,
             initial,
         )
-    limit = _NEWTON_LIMIT.search(text or "")
+    limit = NEWTON_LIMIT.search(text or "")
     iterations = f" in {limit['iterations']} iterations" if limit else ""
     worst = _worst_residual(outputs)
     if initial is not None and residual is not None and residual > initial:
@@ -439,9 +455,7 @@ def _norm(outputs: Mapping[str, Mapping[str, Any]]) -> float | None:
 
 
 def _initial_norm(problem: om.Problem) -> float | None:
-    # NewtonSolver keeps the norm it started from; not public API, so read it defensively.
-    norm = getattr(problem.model.nonlinear_solver, "_norm0", None)
-    return float(norm) if isinstance(norm, int | float | np.floating) and np.isfinite(norm) else None
+    return initial_residual_norm(problem.model.nonlinear_solver)
 
 
 def _worst_residual(outputs: Mapping[str, Mapping[str, Any]]) -> str:

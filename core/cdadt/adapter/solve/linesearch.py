@@ -12,12 +12,14 @@ up to ``maxiter`` times.
 
 from __future__ import annotations
 
-import openmdao.api as om
+from collections.abc import Callable
+
+from cdadt.adapter.openmdao_internals import AcceptEveryStep
 
 __all__ = ["BacktrackOnAnalysisError"]
 
 
-class BacktrackOnAnalysisError(om.ArmijoGoldsteinLS):
+class BacktrackOnAnalysisError(AcceptEveryStep):
     """Full bounded Newton steps; halve a step while evaluating it raises ``AnalysisError``.
 
     Options are ``ArmijoGoldsteinLS``'s: ``maxiter`` (default 5) retries, contraction ``rho``
@@ -38,13 +40,12 @@ class BacktrackOnAnalysisError(om.ArmijoGoldsteinLS):
         super().__init__(**kwargs)
         self.searches = 0
         """How many line searches (one per Newton iteration) this solver has run."""
+        self.on_search: list[Callable[[int], None]] = []
+        """Called with the search's number as each line search starts (a watch of the solve)."""
 
     def solve(self) -> None:
         """Run one line search along the Newton step, counting it in :attr:`searches`."""
         self.searches += 1
+        for observer in self.on_search:
+            observer(self.searches)
         super().solve()
-
-    def _stopping_criteria(self, fval: float, method: str) -> bool:
-        # The sufficient-decrease test is what makes ArmijoGoldsteinLS backtrack a step that
-        # evaluated; here only a failed evaluation (the retry flag) continues the search.
-        return True

@@ -1,0 +1,167 @@
+"""The optimization problem a case's ``[optimize]`` section states, on the mission problem.
+
+:func:`check_optimize` validates the section against the case before anything is built;
+:func:`add_optimization` adds to a study's problem the wing span, the design variables, the
+objective and the constraints, and returns the limits and names the driver reports them by.
+:func:`response_path` is where each objective or constraint name of
+:mod:`cdadt.cases.optimize` lives in the problem.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import openmdao.api as om
+from openmdao.utils.units import convert_units, is_compatible, valid_units
+
+from cdadt.adapter.mission.analysis import TOFL
+from cdadt.cases import AIRCRAFT_INPUTS, Band, Case, CaseError, OptimizeSettings
+from cdadt.cases.optimize import CONSTRAINTS, OBJECTIVES
+from cdadt.schema import LOADS_INPUTS, PLANFORM_FIELDS, WING_AREA, WING_ASPECT_RATIO, objective_result
+
+__all__ = [
+    "ACTIVE_TOL",
+    "SPAN",
+    "WING",
+    "WingSpanComp",
+    "add_optimization",
+    "check_optimize",
+    "response_path",
+]
+
+SPAN = "wing_span.span"
+"""The wing span output the ``span`` constraint reads."""
+
+WING = {
+    LOADS_INPUTS[name].planform_field: (LOADS_INPUTS[name].variable, LOADS_INPUTS[name].units)
+    for name in PLANFORM_FIELDS
+}
+"""Planform argument -> (aircraft input, units): the wing drawn before and after."""
+
+
+def response_path(name: str) -> str:
+    """Return the model path of an objective or constraint name of :mod:`cdadt.cases.optimize`."""
+    if name in OBJECTIVES:
+        return objective_result(name).variable
+    if name == "tofl":
+        return TOFL
+    if name == "span":
+        return SPAN
+    if name.endswith("_throttle"):
+        return f"mission.{name.removesuffix('_throttle')}.throttle"
+    raise KeyError(name)
+
+
+ACTIVE_TOL = 1e-4
+"""A bound or limit is active when the scaled value is within this of it (scaled: 1e-4 of the
+band for a design variable, of the limit for a constraint)."""
+
+
+class WingSpanComp(om.ExplicitComponent):
+    """Wing span b = √(S·AR), with its analytic partials (the ``span`` constraint)."""
+
+    def setup(self) -> None:
+        """Declare S_ref, AR and span."""
+        self.add_input("S_ref", val=124.6, units="m**2")
+        self.add_input("AR", val=9.45)
+        self.add_output("span", val=34.3, units="m")
+        self.declare_partials("span", ["S_ref", "AR"])
+
+    def compute(self, inputs: Any, outputs: Any) -> None:
+        """Compute b = √(S·AR)."""
+        outputs["span"] = np.sqrt(inputs["S_ref"] * inputs["AR"])
+
+    def compute_partials(self, inputs: Any, partials: Any) -> None:
+        """db/dS = AR/(2b), db/dAR = S/(2b)."""
+        span = np.sqrt(inputs["S_ref"] * inputs["AR"])
+        partials["span", "S_ref"] = inputs["AR"] / (2.0 * span)
+        partials["span", "AR"] = inputs["S_ref"] / (2.0 * span)
+
+
+def check_optimize(case: Case) -> OptimizeSettings:
+    """Return the case's ``[optimize]`` section, its units and starting design checked.
+
+    Raises
+    ------
+    CaseError
+        If the case has no ``[optimize]`` section, a band's units cannot be converted to its
+        quantity's, a design variable's start lies outside its band, or the objective is also
+        constrained.
+    """
+    settings = case.optimize
+    if settings is None:
+        raise CaseError(f"{case.source}: the case has no [optimize] section; see `cdadt optimize --help`")
+    aircraft = case.aircraft_inputs()
+    for name, band in settings.design.items():
+        key = f"{case.source}: optimize.design.{name}"
+        _check_band_units(key, band, AIRCRAFT_INPUTS[name])
+        start = aircraft[name]
+        value = start.value
+        if start.units != band.units and start.units is not None and band.units is not None:
+            value = float(convert_units(value, start.units, band.units))
+        if not band.contains(value):
+            raise CaseError(
+                f"{key}: the start {value:g}{_unit_text(band.units)} (the case's value) lies outside "
+                f"the band [{band.lower:g}, {band.upper:g}]"
+            )
+    for name, band in settings.constraints.items():
+        key = f"{case.source}: optimize.constraints.{name}"
+        if name == settings.objective:
+            raise CaseError(f"{key}: {name} is the objective; it cannot also be constrained")
+        _check_band_units(key, band, CONSTRAINTS[name])
+    return settings
+
+
+def _check_band_units(key: str, band: Band, expected: str | None) -> None:
+    if expected is None:
+        if band.units is not None:
+            raise CaseError(f"{key} is dimensionless and takes no units, got {band.units!r}")
+    elif band.units is not None:
+        if not valid_units(band.units):
+            raise CaseError(f"{key}: {band.units!r} is not a unit OpenMDAO knows")
+        if not is_compatible(band.units, expected):
+            raise CaseError(f"{key}: {band.units!r} cannot be converted to {expected!r}")
+
+
+def _unit_text(units: str | None) -> str:
+    return f" {units}" if units else ""
+
+
+def add_optimization(
+    problem: om.Problem, settings: OptimizeSettings
+) -> tuple[dict[str, tuple[float | None, float | None]], dict[str, str]]:
+    """Add the span, the design variables, the objective and the constraints to ``problem`` (not set up).
+
+    Returns
+    -------
+    limits : dict
+        Constraint path -> (lower, upper), in the constraint's declared units.
+    labels : dict
+        Constraint path -> the constraint's name in the case.
+    """
+    driver_settings = settings.driver
+    model = problem.model
+    model.add_subsystem(
+        "wing_span",
+        WingSpanComp(),
+        promotes_inputs=[("S_ref", WING_AREA), ("AR", WING_ASPECT_RATIO)],
+    )
+    for name, band in settings.design.items():
+        scaling = {"ref0": band.lower, "ref": band.upper} if driver_settings.design_scaling == "band" else {}
+        model.add_design_var(name, lower=band.lower, upper=band.upper, units=_units(band, name), **scaling)
+    limits, labels = {}, {}
+    objective_units = OBJECTIVES[settings.objective]
+    model.add_objective(response_path(settings.objective), ref=driver_settings.objective_ref, units=objective_units)
+    for name, band in settings.constraints.items():
+        magnitude = max(abs(limit) for limit in (band.lower, band.upper) if limit is not None)
+        ref = magnitude if magnitude > 0.0 else 1.0
+        path = response_path(name)
+        model.add_constraint(path, lower=band.lower, upper=band.upper, ref=ref, units=band.units or CONSTRAINTS[name])
+        limits[path] = (band.lower, band.upper)
+        labels[path] = name
+    return limits, labels
+
+
+def _units(band: Band, name: str) -> str | None:
+    return band.units or AIRCRAFT_INPUTS[name]
