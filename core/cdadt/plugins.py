@@ -5,11 +5,15 @@ A model distribution registers an entry point in the group ``cdadt`` whose objec
 so a plugin that fails to import, whose hook raises, or that returns something that is not a
 valid model becomes one *broken* record with its reason, and never hides the others.
 
-Nothing is cached between calls: the caller decides how often to look.
+The installed entry points are read once per process, the first time a model is looked up
+(every study and every sweep point looks one up); :func:`refresh_installed_models` forgets
+them, for a test that installs a distribution or a long-lived process that outlives an install.
+A broken plugin stays reported: it is a record like any other, read once.
 """
 
 from __future__ import annotations
 
+import functools
 from collections import defaultdict
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, replace
@@ -24,7 +28,14 @@ from cdadt.models.composite import SEPARATOR
 from cdadt.models.contract import contract_problems
 from cdadt.models.loads import AerodynamicLoads
 
-__all__ = ["InstalledModel", "PluginError", "compose_installed", "get_model", "installed_models"]
+__all__ = [
+    "InstalledModel",
+    "PluginError",
+    "compose_installed",
+    "get_model",
+    "installed_models",
+    "refresh_installed_models",
+]
 
 Status = Literal["ok", "broken"]
 
@@ -77,17 +88,38 @@ def installed_models(entry_points: Iterable[metadata.EntryPoint] | None = None) 
     Parameters
     ----------
     entry_points : iterable of importlib.metadata.EntryPoint, optional
-        Where to look. Default: the installed entry points of the group ``cdadt``.
+        Where to look. Default: the installed entry points of the group ``cdadt``, as read
+        once per process (see :func:`refresh_installed_models`).
 
     Returns
     -------
     list of InstalledModel
         Sorted by model name; a plugin that failed to load has ``model_name=None``.
     """
+    if entry_points is None:
+        return list(_installed_in_this_process())
+    return _discover(entry_points)
+
+
+def refresh_installed_models() -> None:
+    """Forget the installed models read so far; the next lookup reads the entry points again.
+
+    Needed only where the installed distributions change while a process runs: a test that
+    puts a distribution on ``sys.path``, a notebook or service that outlives a ``pip install``.
+    """
+    _installed_in_this_process.cache_clear()
+
+
+@functools.cache
+def _installed_in_this_process() -> tuple[InstalledModel, ...]:
+    return tuple(_discover(_group_entry_points()))
+
+
+def _discover(entry_points: Iterable[metadata.EntryPoint]) -> list[InstalledModel]:
     manager = pluggy.PluginManager(hookspecs.PROJECT)
     manager.add_hookspecs(hookspecs)
     records: list[InstalledModel] = []
-    for entry_point in _unique(entry_points if entry_points is not None else _group_entry_points()):
+    for entry_point in _unique(entry_points):
         records.extend(_load(manager, entry_point))
     records = _flag_duplicate_names(records)
     return sorted(records, key=lambda r: (r.model_name or "", r.distribution, r.entry_point))

@@ -220,3 +220,45 @@ def test_cli_version_and_errors_are_one_line(monkeypatch, capsys):
     assert capsys.readouterr().err == "cdadt: error: metadata is unreadable\n"
     with pytest.raises(PluginError):
         cli.main(["--debug", "models"])
+
+
+@pytest.fixture
+def fresh_discovery():
+    """Discovery forgotten before and after: a test that changes what is installed leaves no trace."""
+    from cdadt.plugins import refresh_installed_models
+
+    refresh_installed_models()
+    yield refresh_installed_models
+    refresh_installed_models()
+
+
+def test_the_installed_entry_points_are_read_once_per_process(fresh_discovery, monkeypatch):
+    import cdadt.plugins as plugins
+
+    reads = []
+    real = plugins._group_entry_points
+    monkeypatch.setattr(plugins, "_group_entry_points", lambda: reads.append(1) or real())
+    first = installed_models()
+    assert installed_models() == first and get_model("parabolic_polar") is PolarLoads
+    assert len(reads) == 1
+    fresh_discovery()
+    assert installed_models() == first and len(reads) == 2
+
+
+def test_a_refresh_finds_a_distribution_installed_meanwhile_and_a_broken_one_stays_reported(
+    fresh_discovery, make_distribution, monkeypatch
+):
+    before = {r.model_name for r in installed_models()}
+    make_distribution("broken-plugin", "0.1", {"broken": "plugin_broken"}, {"plugin_broken": "raise ImportError('x')"})
+    path = make_distribution(
+        "acme-loads", "2.1", {"acme": "acme_ok"}, {"acme_ok": GOOD_MODEL.format(cls="Acme", name="acme")}
+    )
+    monkeypatch.syspath_prepend(str(path))
+    assert "acme" not in {r.model_name for r in installed_models()}  # read before it was installed
+    fresh_discovery()
+    for _ in range(2):  # read once, then from what was read: the broken one each time
+        records = {r.distribution: r for r in installed_models()}
+        assert records["acme-loads"].status == "ok" and records["broken-plugin"].status == "broken"
+        assert "failed to load: ImportError: x" in records["broken-plugin"].error
+    assert get_model("acme").__name__ == "Acme"
+    assert before < {r.model_name for r in installed_models()}

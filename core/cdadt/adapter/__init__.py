@@ -6,9 +6,14 @@ The only part of cdadt that imports OpenMDAO or OpenConcept.
 - :class:`JetTransportAircraft`: OpenConcept's B738 sizing aircraft with that component's drag.
 - :class:`SizingMissionAnalysis`: the full mission with reserve, closed on MTOW.
 - :class:`Study` / :func:`run_study`: a case flown to a :class:`StudyResult`.
+
+The subpackages show the layers: :mod:`~cdadt.adapter.mission` (what is flown),
+:mod:`~cdadt.adapter.solve` (how one case is solved: the study and its start strategies),
+:mod:`~cdadt.adapter.drivers` (optimization and sweeps, each composing studies) and
+:mod:`~cdadt.adapter.plots`. :mod:`~cdadt.adapter.openmdao_internals` holds every private
+OpenMDAO name the others rely on. Importing the adapter changes nothing process-wide.
 """
 
-from cdadt.adapter import _quiet_import  # noqa: F401 -- first: OpenConcept imported without its tqdm hint
 from cdadt.adapter.mission.aircraft import JetTransportAircraft, aircraft_factory
 from cdadt.adapter.mission.analysis import SizingMissionAnalysis
 from cdadt.adapter.mission.component import AerodynamicLoadsComp

@@ -69,10 +69,10 @@ def run(args: argparse.Namespace) -> int:
         progress(_progress_line(evaluation, objective))
 
     objective = case.optimize.objective if case.optimize is not None else ""
-    warnings.filterwarnings("ignore", category=FutureWarning, module=r"scipy\.sparse")
-    # Every Newton solve is in the optimization iteration by design; OpenMDAO's note says so.
-    warnings.filterwarnings("ignore", message="The top level group has a nonlinear solver")
-    with contextlib.redirect_stdout(sys.stderr):
+    # Both for this command only: what it changes about output and warnings ends with it.
+    with contextlib.redirect_stdout(sys.stderr), warnings.catch_warnings():
+        # SciPy's FutureWarning about an OpenMDAO internal is noise to a user of this command.
+        warnings.filterwarnings("ignore", category=FutureWarning, module=r"scipy\.sparse")
         from cdadt.adapter.drivers.optimize import OptimizationStudy
         from cdadt.adapter.engine_surrogate import prepare_engine_surrogate
 

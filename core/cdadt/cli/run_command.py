@@ -53,7 +53,8 @@ def run(args: argparse.Namespace) -> int:
     # OpenMDAO and OpenConcept print to stdout (solver iterations, surrogate training notes,
     # even on import): everything but the result goes to stderr.
     stdout = sys.stdout
-    with contextlib.redirect_stdout(sys.stderr):
+    # Both for this command only: what it changes about output and warnings ends with it.
+    with contextlib.redirect_stdout(sys.stderr), warnings.catch_warnings():
         try:
             return _run(args, stdout)
         except Exception as exc:  # an interrupt prints nothing on stdout (exit 130, see cdadt.cli)

@@ -88,9 +88,9 @@ def run(args: argparse.Namespace) -> int:
             from cdadt.cases import CaseError
 
             raise CaseError(f"--resume flies the recorded plan unchanged; it takes no {', '.join(given)}")
-    warnings.filterwarnings("ignore", category=FutureWarning, module=r"scipy\.sparse")
-    # OpenMDAO and OpenConcept print to stdout (an import-time hint, recorder notes): keep it for --json.
-    with contextlib.redirect_stdout(sys.stderr):
+    # OpenMDAO prints to stdout (recorder notes): keep it for --json. Both for this command only.
+    with contextlib.redirect_stdout(sys.stderr), warnings.catch_warnings():
+        warnings.filterwarnings("ignore", category=FutureWarning, module=r"scipy\.sparse")
         plan = None if args.resume else _plan(args)
         record = Path(args.resume or args.record or plan.settings.record)
         from cdadt.adapter.drivers.sweep import run_sweep, world_communicator
