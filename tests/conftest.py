@@ -2,6 +2,7 @@
 
 import textwrap
 from pathlib import Path
+from typing import NamedTuple
 
 import pytest
 
@@ -60,3 +61,46 @@ def block_fuel_totals():
         return data, errors
 
     return totals
+
+
+class Completed(NamedTuple):
+    """What a ``cdadt`` command left: its exit status and what it wrote, as ``subprocess.run`` reports it."""
+
+    returncode: int
+    stdout: str
+    stderr: str
+
+
+@pytest.fixture
+def cdadt_main(capsys, monkeypatch, tmp_path):
+    """Return ``run(*args, cwd=None) -> Completed``: ``cdadt ARGS`` through ``cdadt.cli.main``, in this process.
+
+    What a user sees of a command, without a new interpreter per call (seconds of imports each):
+    the exit status, and stdout and stderr kept apart. The working directory is ``cwd`` (default
+    ``tmp_path``) for the call. Each command keeps one real subprocess test of its own.
+    """
+    from cdadt.cli import main
+
+    def run(*args: str, cwd: Path | None = None) -> Completed:
+        capsys.readouterr()
+        with monkeypatch.context() as scoped:
+            scoped.chdir(cwd or tmp_path)
+            status = main(list(args))
+        captured = capsys.readouterr()
+        return Completed(status, captured.out, captured.err)
+
+    return run
+
+
+@pytest.fixture(scope="session")
+def b738():
+    """The shipped B738 case flown once per test session (11 nodes, parabolic_polar): for tests that only read it.
+
+    Returns the :class:`~cdadt.adapter.Study`, its problem converged (``study.problem``), and its
+    result. A test that changes the problem must fly its own.
+    """
+    from cdadt.adapter import Study
+    from cdadt.cases import load_case
+
+    study = Study(load_case())
+    return study, study.run()

@@ -157,7 +157,7 @@ def test_cases_do_not_import_openmdao():
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
-# Issue 14, item 1: every aircraft input has a physical range, checked before anything is built.
+# Every aircraft input has a physical range, checked before anything is built.
 @pytest.mark.parametrize(
     ("name", "value", "message"),
     [
@@ -202,7 +202,7 @@ def test_ranges_hold_for_values_given_in_other_units():
     assert Study(parse_case({"overrides": {"ac|geom|wing|c4sweep": {"value": 0.4, "units": "rad"}}})).problem is None
 
 
-# Issue 14, item 3: node-count ceiling, binary files, and --model against --set model=...
+# Node-count ceiling, binary files, and --model against --set model=...
 @pytest.mark.parametrize("nodes", [103, 10001])
 def test_num_nodes_has_an_upper_bound(nodes):
     with pytest.raises(CaseError, match="mission.num_nodes must be an odd integer from 3 to 101"):

@@ -1,4 +1,8 @@
-"""``cdadt run`` as a user runs it: a subprocess, stdout and stderr kept apart."""
+"""``cdadt run`` as a user runs it: stdout and stderr kept apart, in one real subprocess and in-process.
+
+The flight of the B738 with ``--json --plot`` is a real ``python -m cdadt run``; every other
+command line goes through ``cdadt.cli.main`` in this process (the ``cdadt_main`` fixture).
+"""
 
 from __future__ import annotations
 
@@ -38,12 +42,12 @@ def test_run_json_flies_the_b738_and_plots(tmp_path):
 
 
 @pytest.mark.slow
-def test_non_converged_mission_exits_non_zero_with_a_message(tmp_path):
-    completed = cdadt("--set", "solver.maxiter=2", cwd=tmp_path)
+def test_non_converged_mission_exits_non_zero_with_a_message(cdadt_main):
+    completed = cdadt_main("run", "--set", "solver.maxiter=2")
     assert completed.returncode == 3
     assert "cdadt: the mission did not converge" in completed.stderr
     assert "converged                 NO" in completed.stdout
-    # Issue 14, items 1 and 4: no iterate printed as a result; the reason and the remedy said.
+    # No iterate printed as a result; the reason and the remedy said.
     assert "MTOW                      - (not converged)" in completed.stdout and " kg" not in completed.stdout
     assert "the Newton solver did not reach the tolerance in 2 iterations" in completed.stderr
     assert "what to change: raise solver.maxiter" in completed.stderr
@@ -58,14 +62,14 @@ def test_non_converged_mission_exits_non_zero_with_a_message(tmp_path):
         (["absent.toml"], "case file 'absent.toml' does not exist"),
     ],
 )
-def test_bad_case_fails_before_running(tmp_path, args, message):
-    completed = cdadt(*args, cwd=tmp_path)
+def test_bad_case_fails_before_running(cdadt_main, args, message):
+    completed = cdadt_main("run", *args)
     assert completed.returncode == 1
     assert message in completed.stderr
     assert "stage 1/3" not in completed.stderr and completed.stdout == ""
 
 
-# Issue 14, items 6 and 7: one JSON document whatever happens; --plot checked before the mission.
+# One JSON document whatever happens; --plot checked before the mission.
 @pytest.mark.parametrize(
     ("args", "message"),
     [
@@ -75,8 +79,8 @@ def test_bad_case_fails_before_running(tmp_path, args, message):
         (["--plot", "profile.xyz"], "unknown figure format 'xyz'"),
     ],
 )
-def test_refused_case_under_json_prints_one_document_with_the_error(tmp_path, args, message):
-    completed = cdadt("--json", *args, cwd=tmp_path)
+def test_refused_case_under_json_prints_one_document_with_the_error(cdadt_main, args, message):
+    completed = cdadt_main("run", "--json", *args)
     assert completed.returncode == 1
     document = json.loads(completed.stdout)
     assert list(document) == KEYS
@@ -93,14 +97,14 @@ def test_refused_case_under_json_prints_one_document_with_the_error(tmp_path, ar
         (".", "is a directory"),
     ],
 )
-def test_bad_plot_path_fails_before_the_mission(tmp_path, target, message):
-    completed = cdadt("--plot", target, cwd=tmp_path)
+def test_bad_plot_path_fails_before_the_mission(cdadt_main, target, message):
+    completed = cdadt_main("run", "--plot", target)
     assert completed.returncode == 1
     assert message in completed.stderr
     assert "stage 1/3" not in completed.stderr and completed.stdout == ""
 
 
-def test_unwritable_plot_directory_fails_before_the_mission(tmp_path):
+def test_unwritable_plot_directory_fails_before_the_mission(cdadt_main, tmp_path):
     import os
 
     locked = tmp_path / "locked"
@@ -109,7 +113,7 @@ def test_unwritable_plot_directory_fails_before_the_mission(tmp_path):
     try:
         if os.access(locked, os.W_OK):
             pytest.skip("running as a user who can write anywhere")
-        completed = cdadt("--plot", str(locked / "profile.png"), cwd=tmp_path)
+        completed = cdadt_main("run", "--plot", str(locked / "profile.png"))
     finally:
         locked.chmod(0o700)
     assert completed.returncode == 1 and "cannot be written" in completed.stderr
@@ -131,9 +135,9 @@ def test_plot_without_suffix_writes_and_reports_png(tmp_path):
 
 
 @pytest.mark.slow
-def test_mission_that_cannot_climb_is_diagnosed_in_the_json(tmp_path):
-    # Issue 14, items 4 and 6: e = 0.65 leaves the climb throttle at its 1.05 bound.
-    completed = cdadt("--json", "--set", "overrides.ac|aero|polar|e=0.65", cwd=tmp_path)
+def test_mission_that_cannot_climb_is_diagnosed_in_the_json(cdadt_main):
+    # e = 0.65 leaves the climb throttle at its 1.05 bound.
+    completed = cdadt_main("run", "--json", "--set", "overrides.ac|aero|polar|e=0.65")
     assert completed.returncode == 3
     document = json.loads(completed.stdout)
     assert list(document) == KEYS and document["converged"] is False and document["error"] is None

@@ -307,7 +307,7 @@ class DividingLoads(PolarLoads):
     ("model", "error"), [(OverflowingLoads, "OverflowError"), (DividingLoads, "ZeroDivisionError")]
 )
 def test_arithmetic_failure_in_a_model_becomes_a_named_analysis_error(model, error):
-    # Issue 14, item 2: never a bare OverflowError out of compute(); the model and the failure are named.
+    # Never a bare OverflowError out of compute(); the model and the failure are named.
     problem = om.Problem(reports=False)
     problem.model.add_subsystem("loads", AerodynamicLoadsComp(num_nodes=NN, model=model), promotes=["*"])
     problem.setup()

@@ -1,4 +1,4 @@
-"""Why a solve failed (issue 14, items 4 and 5): the line search and the diagnosis on tiny problems.
+"""Why a solve failed: the line search and the diagnosis on tiny problems.
 
 The mission-length checks (the B738 at e = 0.65 and 0.55) are at the end, marked slow.
 """
@@ -253,7 +253,7 @@ def test_b738_nan_at_low_span_efficiency_is_traced_to_openconcepts_parasite_drag
 
 @pytest.mark.slow
 def test_a_cold_start_that_fails_numerically_is_flown_by_continuation():
-    # Issue 14, item 5: a 110 m² wing fails from the cold start (the first Newton steps send the
+    # A 110 m² wing fails from the cold start (the first Newton steps send the
     # rejected-takeoff roll to a negative airspeed) but is an ordinary aircraft: flown from the
     # shipped aircraft's warm-up, it converges.
     from cdadt.adapter import Study
@@ -269,4 +269,5 @@ def test_a_cold_start_that_fails_numerically_is_flown_by_continuation():
         "full mission",
     ]
     assert not result.stages[0].converged and result.stages[0].diagnosis.kind == "nan"
+    assert result.start == "from the shipped aircraft"
     assert result.mtow_kg == pytest.approx(77355.39, rel=1e-6)

@@ -1,10 +1,10 @@
 """The full sizing mission with parabolic_polar: parity with OpenConcept's B738_sizing and totals.
 
-One converged cdadt mission and one converged reference, each ~7 s at 11 nodes, are shared by
-every test of the module. Block-fuel totals are checked against central finite differences
-(relative step 1e-5, every point a re-converged mission): they agree to better than 1e-5
-relative (measured: ~3e-6 for S_ref, whose derivative nearly cancels, 1e-6 for taper, <1e-7
-for AR, sweep and e).
+The session's converged B738 (``b738``, 11 nodes, as the shipped case and the published numbers)
+and one converged reference at the same 11 nodes are read by the parity tests. Block-fuel totals
+are checked against central finite differences (relative step 1e-5, every point a re-converged
+mission) on a mission of 3 nodes per phase, which exercises every derivative of the 11-node one
+at a fraction of the cost: they agree to better than 1e-5 relative.
 """
 
 from __future__ import annotations
@@ -23,6 +23,8 @@ from cdadt.cases import load_case
 from cdadt_polar import PolarLoads
 
 NUM_NODES = 11
+"""The shipped case's nodes per phase: what parity with OpenConcept and the published numbers hold at."""
+DERIVATIVE_NODES = 3
 WING = ["ac|geom|wing|S_ref", "ac|geom|wing|AR", "ac|geom|wing|c4sweep", "ac|geom|wing|taper", "ac|aero|polar|e"]
 TOTALS_RTOL = 1e-5
 
@@ -45,10 +47,10 @@ def reference():
 
 
 @pytest.fixture(scope="module")
-def study():
-    study = Study(load_case(settings=[f"mission.num_nodes={NUM_NODES}"]))
-    study.result = study.run()
-    return study
+def study(b738):
+    study, result = b738
+    assert study.case.mission.num_nodes == NUM_NODES
+    return study, result
 
 
 @pytest.mark.slow
@@ -63,18 +65,20 @@ def study():
     ],
 )
 def test_polar_mission_reproduces_openconcept_b738(study, reference, attribute, path, units):
-    assert study.result.converged
+    _, result = study
+    assert result.converged
     expected = reference.get_val(path, units=units).item()
-    assert getattr(study.result, attribute) == pytest.approx(expected, rel=1e-10, abs=0.0)
+    assert getattr(result, attribute) == pytest.approx(expected, rel=1e-10, abs=0.0)
 
 
 @pytest.mark.slow
 def test_result_is_the_b738(study):
     # The reference's own figures at 11 nodes, so a regression in both would still show.
-    result = study.result
+    _, result = study
     assert result.mtow_kg == pytest.approx(78345.113, abs=0.01)
     assert result.block_fuel_kg == pytest.approx(15976.637, abs=0.01)
     assert [stage.converged for stage in result.stages] == [True, True, True]
+    assert result.start == "staged profile"  # the cold start converges: nothing is flown twice
     assert set(result.as_dict()) == set(result.SUMMARY_KEYS)
     for values in result.profile.values():
         assert len(values["drag_N"]) == NUM_NODES and np.all(values["drag_N"] > 0.0)
@@ -82,6 +86,7 @@ def test_result_is_the_b738(study):
 
 @pytest.mark.slow
 def test_every_phase_flies_the_loads_component_with_the_one_workspace(study):
+    study, _ = study
     components = [s for s in study.problem.model.system_iter(recurse=True) if isinstance(s, AerodynamicLoadsComp)]
     phases = {c.pathname.split(".")[1] for c in components}
     assert phases == {
@@ -114,7 +119,9 @@ def check_block_fuel_totals(problem):
 
 
 @pytest.fixture(scope="module")
-def totals_check(study):
+def totals_check():
+    study = Study(load_case(settings=[f"mission.num_nodes={DERIVATIVE_NODES}"]))
+    assert study.run().converged
     return check_block_fuel_totals(study.problem)
 
 

@@ -5,7 +5,8 @@ constraints; SLSQP) converges in ~6 iterations with ``parabolic_polar`` at 11 no
 problem built by hand on OpenConcept's own ``B738SizingMissionAnalysis`` (``PolarDrag``) with
 OpenMDAO's plain ``ScipyOptimizeDriver`` must reach the same optimum to 1e-6. The driver's
 first gradient is compared with central differences of re-converged missions for both shipped
-models.
+models, and the back-off from a refused design is shown, on missions of 3 nodes per phase (the
+derivatives and the mechanics are those of 11, at a fraction of the cost).
 """
 
 from __future__ import annotations
@@ -32,6 +33,8 @@ pytestmark = pytest.mark.slow
 PARITY_RTOL = 1e-6
 GRADIENT_RTOL = 1e-5
 KKT_RTOL = 1e-2
+SMALL = "mission.num_nodes=3"
+"""For the derivative and back-off tests: the mission's every derivative, at a fraction of the cost."""
 
 
 def wing_case(*settings: str, model: str | None = None):
@@ -172,7 +175,7 @@ def test_plot_draws_history_and_planforms(polar, tmp_path):
 
 @pytest.mark.parametrize("model", ["parabolic_polar", "vortex_lattice"])
 def test_first_gradient_matches_central_differences_of_the_converged_mission(model):
-    study = OptimizationStudy(wing_case(model=model))
+    study = OptimizationStudy(wing_case(SMALL, model=model))
     assert study.run().converged
     data = study.problem.check_totals(
         method="fd", form="central", step=1e-5, step_calc="rel", driver_scaling=True, out_stream=None
@@ -206,12 +209,19 @@ class RefusingPolar(PolarLoads):
         return super().build(planform=planform, **kwargs)
 
 
-def test_a_failed_evaluation_is_backed_off_from_and_recorded(polar, tmp_path):
+@pytest.fixture(scope="module")
+def small_polar():
+    return OptimizationStudy(wing_case(SMALL)).optimize()
+
+
+def test_a_failed_evaluation_is_backed_off_from_and_recorded(small_polar, tmp_path):
     # OpenMDAO's own ScipyOptimizeDriver re-raises the model's refusal after SciPy stops (the run
-    # dies); the back-off driver turns it into a point SLSQP retreats from, and still converges.
-    _, reference, _ = polar
+    # dies); the back-off driver turns it into a point SLSQP retreats from, and still converges
+    # to the optimum of the polar it stands for.
+    reference = small_polar
+    assert reference.success and reference.failed_evaluations == 0
     path = tmp_path / "refusing.sql"
-    study = OptimizationStudy(wing_case(), model=RefusingPolar, record=path)
+    study = OptimizationStudy(wing_case(SMALL), model=RefusingPolar, record=path)
     result = study.optimize()
     assert result.failed_evaluations >= 1
     failed = [e for e in result.evaluations if e.failure is not None]
@@ -248,8 +258,8 @@ def test_cli_exits_4_when_the_optimizer_stops_short_and_json_is_one_object(tmp_p
     assert not (tmp_path / "reports").exists()
 
 
-def test_cli_exits_3_when_the_baseline_does_not_converge(tmp_path):
-    completed = cdadt("--set", "solver.maxiter=2", cwd=tmp_path)
+def test_cli_exits_3_when_the_baseline_does_not_converge(cdadt_main):
+    completed = cdadt_main("optimize", "--set", "solver.maxiter=2")
     assert completed.returncode == 3
     assert "cdadt: the starting design: the mission did not converge" in completed.stderr
     assert "evaluation" not in completed.stderr
@@ -260,7 +270,7 @@ def test_a_buildup_is_optimized_by_the_driver_of_its_own_problem(tmp_path):
     # design variables or recorder, else the study holds the driver of a problem that never runs.
     record = tmp_path / "buildup.db"
     study = OptimizationStudy(
-        wing_case("optimize.driver.maxiter=2", model="parabolic_polar+viscous_lift"), record=record
+        wing_case(SMALL, "optimize.driver.maxiter=2", model="parabolic_polar+viscous_lift"), record=record
     )
     result = study.optimize()
     assert study.driver is study.problem.driver

@@ -15,6 +15,7 @@ import openmdao.api as om
 import pytest
 
 from cdadt.adapter.drivers import sweep as sweep_module
+from cdadt.adapter.drivers import sweep_plan as sweep_plan_module
 from cdadt.adapter.drivers.sweep import PointResult, SweepPlan, design_points, read_points, run_sweep, segment_files
 from cdadt.adapter.plots.sweep import plot_sweep
 from cdadt.cases import CaseError, Quantity, parse_case, read_case_table
@@ -135,7 +136,7 @@ def test_every_point_is_validated_as_a_case_before_anything_flies(monkeypatch):
         if case.overrides.get(S_REF) == Quantity(120.0, "m**2"):
             raise CaseError("overrides.ac|geom|wing|S_ref: refused")
 
-    monkeypatch.setattr(sweep_module, "check_units", check_units)
+    monkeypatch.setattr(sweep_plan_module, "check_units", check_units)
     with pytest.raises(CaseError, match=r"^sweep point 1 \(ac\|geom\|wing\|S_ref=120\): overrides.*: refused$"):
         plan_for(settings(vary={S_REF: {"values": [110.0, 120.0, 130.0]}}))
     assert checked == [None, Quantity(110.0, "m**2"), Quantity(120.0, "m**2")]

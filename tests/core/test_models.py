@@ -278,7 +278,7 @@ def test_import_cdadt_loads_no_plugin():
     assert not loaded & {"cdadt_polar", "numpy", "pluggy", "openmdao"}
 
 
-# Issue 14, item 3: the value classes take real numbers only, refusing by name what numpy would coerce.
+# The value classes take real numbers only, refusing by name what numpy would coerce.
 NOT_REAL = ["0.5", b"1", True, np.bool_(False), 1 + 2j, np.complex128(0.5), None, [0.5, True], [0.5, "x"], 10**400]
 
 
@@ -306,7 +306,7 @@ def test_value_classes_still_take_ints_numpy_scalars_and_arrays():
     assert condition.mach.dtype == float and list(condition.mach) == [0.0, 1.0]
 
 
-# Issue 14, item 2: finite positive numbers whose geometry overflows are refused by name, not OverflowError.
+# Finite positive numbers whose geometry overflows are refused by name, not OverflowError.
 @pytest.mark.parametrize(
     "changes", [{"taper": 1e300}, {"area": 1e300, "aspect_ratio": 1e300}, {"area": 1e-320, "aspect_ratio": 1e-10}]
 )

@@ -107,7 +107,7 @@ def test_bad_panel_counts_and_samples_are_refused_by_configured(options, message
 
 
 def test_empty_mach_samples_from_a_case_are_refused_by_name_before_anything_is_built():
-    # issue 14: `cdadt run --set model.mach_samples=[]` ended in "tuple index out of range"
+    # `cdadt run --set model.mach_samples=[]` once ended in "tuple index out of range"
     with pytest.raises(ValueError, match=r"model: vortex_lattice: mach_samples must be at least 2 .*, got \[\]"):
         Study(load_case(model="vortex_lattice", settings=["model.mach_samples=[]"]))
 

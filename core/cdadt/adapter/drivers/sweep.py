@@ -6,7 +6,8 @@ points, expanded once by OpenMDAO's ``FullFactorialGenerator``, ``LatinHypercube
 own problem and workspace, from the same starting guesses, so a point's numbers do not depend on
 which points ran before it or on which rank).
 
-The record. For ``--record sweep.db`` the run writes
+The plan is :mod:`~cdadt.adapter.drivers.sweep_plan`, the record
+:mod:`~cdadt.adapter.drivers.sweep_record`. For ``--record sweep.db`` the run writes
 
 - ``sweep.db.parts/plan.json``: the plan, so that ``--resume sweep.db`` needs nothing else;
 - ``sweep.db.parts/segment-K.rank-R.db``: one ``SqliteRecorder`` database per run segment K
@@ -29,214 +30,44 @@ per-rank databases of one run segment never share a metadata file that a rerun c
 
 from __future__ import annotations
 
-import copy
-import json
 import math
-import os
 import time
-from collections.abc import Callable, Iterator, Mapping, Sequence
-from dataclasses import asdict, dataclass, field, replace
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-import openmdao.api as om
-from openmdao.drivers.doe_generators import DOEGenerator
-from openmdao.utils.units import convert_units
-
-from cdadt.adapter.solve.study import Study, check_units
-from cdadt.cases import Case, CaseError, parse_case
-from cdadt.cases.sweep import RESULTS, SweepBand, SweepLimits, SweepSettings
-from cdadt.schema import RESULTS as SCHEMA_RESULTS
-from cdadt.schema import SPAN_KEY, WING_AREA, WING_ASPECT_RATIO
+from cdadt.adapter.drivers.sweep_plan import PointResult, SweepOutcome, SweepPlan, design_points, wing_span
+from cdadt.adapter.drivers.sweep_record import (
+    POINT,
+    PendingPoints,
+    comm_self,
+    doe_problem,
+    parts_directory,
+    read_points,
+    segment_files,
+    segment_order,
+    write_record,
+)
+from cdadt.adapter.solve.study import Study
+from cdadt.cases import CaseError
+from cdadt.cases.sweep import RESULTS
 
 __all__ = [
     "POINT",
     "PointResult",
     "SweepOutcome",
     "SweepPlan",
+    "comm_self",
     "design_points",
     "fly_point",
     "read_points",
     "run_sweep",
+    "segment_files",
     "world_communicator",
 ]
 
-POINT = "point"
-"""The design variable holding a point's index in the design: how a record names its points."""
-
-_UNITS = {**{key: entry.units for key, entry in SCHEMA_RESULTS.items()}, SPAN_KEY: "m"}
 _PLAN = "plan.json"
 Progress = Callable[[str], None]
-
-
-@dataclass(frozen=True)
-class PointResult:
-    """What one point of a sweep gave.
-
-    Attributes
-    ----------
-    point : int
-        The index in the design.
-    inputs : Mapping[str, float]
-        Each swept input, in its band's units.
-    values : Mapping[str, float]
-        Each of :data:`~cdadt.cases.sweep.RESULTS`; NaN where the mission failed (the span, a
-        geometric quantity, is always there).
-    converged : bool
-        Whether the point's mission converged.
-    wall_time_s : float
-        The point's setup and solves.
-    message : str
-        Why the point failed; empty if it did not.
-    diagnosis : str
-        The kind of failure, where the study diagnoses it (e.g. ``bound``: the aircraft cannot
-        fly the mission; ``nan``: an iterate left the physical domain), ``error`` for an error
-        raised inside the point; empty otherwise.
-    """
-
-    point: int
-    inputs: Mapping[str, float]
-    values: Mapping[str, float]
-    converged: bool
-    wall_time_s: float
-    message: str = ""
-    diagnosis: str = ""
-
-    def feasible(self, limits: SweepLimits) -> bool:
-        """Return whether the point converged within the field-length and span limits."""
-        return self.converged and self.values["tofl_m"] <= limits.tofl_m and self.values["span_m"] <= limits.span_m
-
-    def as_dict(self, limits: SweepLimits) -> dict[str, Any]:
-        """Return the flat record ``--json`` and ``--csv`` show (NaN as ``None``)."""
-        numbers = {**self.inputs, **self.values}
-        return {
-            "point": self.point,
-            **{key: value if math.isfinite(value) else None for key, value in numbers.items()},
-            "converged": self.converged,
-            "feasible": self.feasible(limits),
-            "wall_time_s": self.wall_time_s,
-            "message": self.message,
-            "diagnosis": self.diagnosis,
-        }
-
-
-@dataclass(frozen=True)
-class SweepPlan:
-    """A sweep to fly: the case (as its raw table, so a resume flies exactly it) and the design's points."""
-
-    table: Mapping[str, Any]
-    source: str
-    settings: SweepSettings
-    points: tuple[Mapping[str, float], ...]
-
-    @classmethod
-    def create(cls, table: Mapping[str, Any], source: str, settings: SweepSettings) -> SweepPlan:
-        """Validate ``settings`` against the case and expand the design.
-
-        Raises
-        ------
-        CaseError
-            If the case or the sweep settings cannot be flown.
-        """
-        plan = cls(table, source, settings.validated(), ())
-        check_units(plan.case())
-        _check_band_units(settings.bands, source)
-        plan = replace(plan, points=tuple(design_points(plan.settings)))
-        for index, point in enumerate(plan.points):
-            # Every point is validated as the case it is, before the first one is flown.
-            try:
-                check_units(plan.point_case(point))
-            except CaseError as exc:
-                raise CaseError(f"sweep point {index} ({_describe(point)}): {exc}") from None
-        return plan
-
-    def case(self) -> Case:
-        """Return the validated case every point starts from."""
-        return parse_case(self.table, self.source)
-
-    def point_case(self, inputs: Mapping[str, float]) -> Case:
-        """Return the case of one point: the swept inputs as ``[overrides]``, validated like any case."""
-        table = copy.deepcopy(dict(self.table))
-        overrides = table.setdefault("overrides", {})
-        for band in self.settings.bands:
-            value = float(inputs[band.name])
-            overrides[band.name] = value if band.units is None else {"value": value, "units": band.units}
-        return parse_case(table, self.source)
-
-    def save(self, path: Path) -> None:
-        """Write the plan as JSON."""
-        document = {
-            "source": self.source,
-            "table": self.table,
-            "settings": asdict(self.settings),
-            "points": [dict(point) for point in self.points],
-        }
-        path.write_text(json.dumps(document, indent=1))
-
-    @classmethod
-    def load(cls, path: Path) -> SweepPlan:
-        """Read a plan written by :meth:`save`."""
-        document = json.loads(path.read_text())
-        raw = document["settings"]
-        settings = SweepSettings(
-            **{
-                **raw,
-                "bands": tuple(
-                    SweepBand(**{**band, "values": None if band["values"] is None else tuple(band["values"])})
-                    for band in raw["bands"]
-                ),
-                "limits": SweepLimits(**raw["limits"]),
-            }
-        )
-        return cls(document["table"], document["source"], settings, tuple(document["points"]))
-
-
-@dataclass(frozen=True)
-class SweepOutcome:
-    """The state of a sweep's record after a run segment (on MPI rank 0)."""
-
-    plan: SweepPlan
-    record: Path
-    results: tuple[PointResult, ...]
-    computed: int
-    ranks: int
-    wall_time_s: float
-    segment_files: tuple[Path, ...] = field(default=())
-
-    @property
-    def complete(self) -> bool:
-        """Whether every point of the design is in the record."""
-        return len(self.results) == len(self.plan.points)
-
-
-def design_points(settings: SweepSettings) -> list[dict[str, float]]:
-    """Expand a validated design into its points, with OpenMDAO's DOE generators.
-
-    Full factorial: every combination of each band's levels, the first band varying fastest.
-    A full-factorial design is generated over each band's level *indices*, so that explicit
-    ``values`` and ``n`` evenly spaced levels go through the same generator.
-    """
-    bands = settings.bands
-    if settings.design == "lhs":
-        meta = {
-            band.name: {"size": 1, "distributed": False, "lower": band.lower, "upper": band.upper} for band in bands
-        }
-        generator = om.LatinHypercubeGenerator(samples=settings.samples, seed=settings.seed)
-        return [{name: float(np.asarray(value).item()) for name, value in case} for case in generator(meta)]
-    levels = {band.name: band.levels() for band in bands}
-    if settings.design == "list":
-        count = len(next(iter(levels.values())))
-        cases = om.ListGenerator([[(name, values[i]) for name, values in levels.items()] for i in range(count)])
-        return [{name: float(value) for name, value in case} for case in cases({key: {} for key in levels})]
-    meta = {
-        name: {"size": 1, "distributed": False, "lower": 0.0, "upper": len(values) - 1.0}
-        for name, values in levels.items()
-    }
-    generator = om.FullFactorialGenerator(levels={name: len(values) for name, values in levels.items()})
-    return [
-        {name: levels[name][round(float(np.asarray(index).item()))] for name, index in case} for case in generator(meta)
-    ]
 
 
 def fly_point(plan: SweepPlan, point: int, inputs: Mapping[str, float], comm: Any = None) -> PointResult:
@@ -249,7 +80,7 @@ def fly_point(plan: SweepPlan, point: int, inputs: Mapping[str, float], comm: An
     values = dict.fromkeys(RESULTS, math.nan)
     try:
         case = plan.point_case(inputs)
-        values["span_m"] = _span(case)
+        values["span_m"] = wing_span(case)
         result = Study(case, comm=comm).run()
     except Exception as exc:
         # Any error of one point (a model refusing a planform, a NaN in the mission) is that
@@ -263,148 +94,6 @@ def fly_point(plan: SweepPlan, point: int, inputs: Mapping[str, float], comm: An
     kind = "" if result.converged else str(getattr(diagnosis, "kind", "") or "")
     elapsed = time.perf_counter() - start
     return PointResult(point, dict(inputs), values, result.converged, elapsed, result.message or "", kind)
-
-
-class SweepPointComp(om.ExplicitComponent):
-    """One sweep point as a component: the swept inputs in, the point's recorded results out.
-
-    It has no partials: a design of experiments differentiates nothing, and the mission inside
-    has its own analytic derivatives.
-
-    .. rubric:: Options
-
-    bands : tuple of SweepBand
-        The swept inputs (their names and units).
-    evaluate : callable
-        ``evaluate(point, inputs) -> PointResult``.
-    """
-
-    def initialize(self) -> None:
-        """Declare the options."""
-        self.options.declare("bands", types=tuple, desc="the swept inputs")
-        self.options.declare("evaluate", recordable=False, desc="evaluate(point, inputs) -> PointResult")
-
-    def setup(self) -> None:
-        """Add the design inputs and the recorded outputs."""
-        self.add_input(POINT, 0.0, desc="index of the point in the design")
-        for band in self.options["bands"]:
-            self.add_input(band.name, 0.0, units=band.units)
-        for key in RESULTS:
-            self.add_output(key, math.nan, units=_UNITS[key])
-        self.add_output("converged", 0.0, desc="1 if the point's mission converged")
-        self.add_output("wall_time_s", 0.0, units="s")
-        # Set to the point's index only once the point is finished, so that a record written
-        # while a point was interrupted (OpenMDAO records on the way out) is recognisably stale.
-        self.add_output("finished_point", -1.0)
-        self.add_discrete_output("message", "")
-        self.add_discrete_output("diagnosis", "")
-
-    def compute(self, inputs, outputs, discrete_inputs=None, discrete_outputs=None) -> None:
-        """Evaluate the point; a failure is an output (``converged`` 0 and its ``message``), not an exception."""
-        outputs["finished_point"] = -1.0
-        point = round(float(inputs[POINT].item()))
-        swept = {band.name: float(inputs[band.name].item()) for band in self.options["bands"]}
-        result: PointResult = self.options["evaluate"](point, swept)
-        for key in RESULTS:
-            outputs[key] = result.values[key]
-        outputs["converged"] = float(result.converged)
-        outputs["wall_time_s"] = result.wall_time_s
-        discrete_outputs["message"] = result.message
-        discrete_outputs["diagnosis"] = result.diagnosis
-        outputs["finished_point"] = float(point)
-
-
-class _PendingPoints(DOEGenerator):
-    """The points of a design not yet recorded, this rank's round-robin share of them."""
-
-    def __init__(self, points: Sequence[Mapping[str, float]], indices: Sequence[int]) -> None:
-        super().__init__()
-        self._points = points
-        self._indices = indices
-
-    def __call__(self, design_vars, model=None) -> Iterator[list[tuple[str, float]]]:
-        for index in self._indices:
-            yield [(POINT, float(index)), *self._points[index].items()]
-
-
-class _SegmentRecorder(om.SqliteRecorder):
-    """A ``SqliteRecorder`` that reports each point once it is committed, not merely computed."""
-
-    def __init__(self, filepath: str, on_recorded: Callable[[], None] | None) -> None:
-        super().__init__(filepath, record_viewer_data=False)
-        self._on_recorded = on_recorded
-
-    def record_iteration_driver(self, driver, data, metadata) -> None:
-        super().record_iteration_driver(driver, data, metadata)
-        if self._on_recorded is not None:
-            self._on_recorded()
-
-
-def _problem(
-    bands: tuple[SweepBand, ...],
-    evaluate,
-    generator: DOEGenerator,
-    record: Path,
-    comm,
-    on_recorded: Callable[[], None] | None = None,
-) -> om.Problem:
-    problem = om.Problem(comm=comm, reports=False)
-    design = problem.model.add_subsystem("design", om.IndepVarComp(), promotes=["*"])
-    design.add_output(POINT, 0.0)
-    problem.model.add_design_var(POINT)
-    for band in bands:
-        design.add_output(band.name, 0.0, units=band.units)
-        problem.model.add_design_var(band.name, units=band.units)
-    problem.model.add_subsystem("sweep", SweepPointComp(bands=bands, evaluate=evaluate), promotes=["*"])
-    driver = problem.driver = om.DOEDriver(generator)
-    driver.recording_options["record_outputs"] = True
-    driver.recording_options["record_inputs"] = False
-    driver.recording_options["includes"] = ["*"]
-    # Absolute: OpenMDAO puts a relative recorder path under the problem's own output directory.
-    driver.add_recorder(_SegmentRecorder(str(Path(record).resolve()), on_recorded))
-    problem.setup()
-    return problem
-
-
-def read_points(paths: Sequence[Path], bands: Sequence[SweepBand]) -> dict[int, PointResult]:
-    """Return every finished point recorded in ``paths`` (the first record of a point wins).
-
-    A database cut short before its first case, or a case recorded while its point was
-    interrupted, holds no finished point and is skipped.
-    """
-    found: dict[int, PointResult] = {}
-    for path in paths:
-        try:
-            cases = om.CaseReader(str(path)).get_cases("driver", recurse=False)
-        except Exception:
-            # Killed while the database was being created: nothing was finished in it.
-            continue
-        for recorded in cases:
-            outputs = recorded.outputs
-            point = round(float(outputs[POINT].item()))
-            if round(float(outputs["finished_point"].item())) != point or point in found:
-                continue
-            found[point] = PointResult(
-                point=point,
-                inputs={band.name: float(outputs[band.name].item()) for band in bands},
-                values={key: float(outputs[key].item()) for key in RESULTS},
-                converged=bool(outputs["converged"].item()),
-                wall_time_s=float(outputs["wall_time_s"].item()),
-                message=str(outputs["message"]),
-                diagnosis=str(outputs["diagnosis"]),
-            )
-    return found
-
-
-def parts_directory(record: Path) -> Path:
-    """Return the directory holding a record's plan and run segments."""
-    return record.with_name(record.name + ".parts")
-
-
-def segment_files(record: Path) -> list[Path]:
-    """Return the run segments' databases of a record, oldest first."""
-    parts = parts_directory(record)
-    return sorted(parts.glob("segment-*.rank-*.db"), key=_segment_order) if parts.is_dir() else []
 
 
 def run_sweep(
@@ -453,7 +142,7 @@ def run_sweep(
         where = f" on {size} MPI ranks" if size > 1 else ""
         say(f"{len(plan.points)} points, {len(done)} already recorded, {len(pending)} to fly{where}")
     bands = plan.settings.bands
-    self_comm = None if comm is None else _comm_self()
+    self_comm = None if comm is None else comm_self()
     clock = _Clock(len(mine), rank if size > 1 else None, say)
 
     def evaluate(point: int, inputs: Mapping[str, float]) -> PointResult:
@@ -462,7 +151,7 @@ def run_sweep(
 
     if mine:
         segment_file = parts_directory(record) / f"segment-{segment}.rank-{rank}.db"
-        problem = _problem(bands, evaluate, _PendingPoints(plan.points, mine), segment_file, self_comm, clock.tick)
+        problem = doe_problem(bands, evaluate, PendingPoints(plan.points, mine), segment_file, self_comm, clock.tick)
         try:
             problem.run_driver()
         finally:
@@ -473,7 +162,7 @@ def run_sweep(
         return None
     segments = segment_files(record)
     results = read_points(segments, bands)
-    _write_record(record, plan, results)
+    write_record(record, plan, results)
     say(f"wrote {record} ({len(results)} of {len(plan.points)} points)")
     return SweepOutcome(
         plan=plan,
@@ -505,24 +194,8 @@ def _prepare(record: Path, plan: SweepPlan | None) -> tuple[SweepPlan, set[int],
         plan.save(plan_file)
     segments = segment_files(record)
     done = set(read_points(segments, plan.settings.bands))
-    segment = 1 + max((_segment_order(path)[0] for path in segments), default=-1)
+    segment = 1 + max((segment_order(path)[0] for path in segments), default=-1)
     return plan, done, segment
-
-
-def _write_record(record: Path, plan: SweepPlan, results: Mapping[int, PointResult]) -> None:
-    """Write every recorded point, in design order, to one database (replacing it atomically)."""
-    temporary = record.with_name(record.name + ".writing")
-
-    def replay(point: int, inputs: Mapping[str, float]) -> PointResult:
-        return results[point]
-
-    bands = plan.settings.bands
-    problem = _problem(bands, replay, _PendingPoints(plan.points, sorted(results)), temporary, _comm_self())
-    try:
-        problem.run_driver()
-    finally:
-        problem.cleanup()
-    os.replace(temporary, record)
 
 
 class _Clock:
@@ -565,12 +238,6 @@ def _duration(seconds: float) -> str:
     return f"{hours} h {minutes:02d} min"
 
 
-def _segment_order(path: Path) -> tuple[int, int]:
-    # segment-K.rank-R.db
-    segment, rank = path.name.removesuffix(".db").split(".")
-    return int(segment.removeprefix("segment-")), int(rank.removeprefix("rank-"))
-
-
 def world_communicator() -> Any:
     """Return ``MPI.COMM_WORLD`` when this process is one of several MPI ranks, else ``None``.
 
@@ -580,36 +247,3 @@ def world_communicator() -> Any:
     from openmdao.utils.mpi import MPI
 
     return None if MPI is None else MPI.COMM_WORLD
-
-
-def _comm_self() -> Any:
-    # Under MPI every problem a rank builds is its own; OpenMDAO's default would be the world.
-    from openmdao.utils.mpi import MPI
-
-    return MPI.COMM_SELF if MPI is not None else None
-
-
-def _describe(point: Mapping[str, float]) -> str:
-    return ", ".join(f"{name}={value:.6g}" for name, value in point.items())
-
-
-def _span(case: Case) -> float:
-    aircraft = case.aircraft_inputs()
-    area = aircraft[WING_AREA]
-    area_m2 = convert_units(area.value, area.units, "m**2")
-    return math.sqrt(area_m2 * aircraft[WING_ASPECT_RATIO].value)
-
-
-def _check_band_units(bands: Sequence[SweepBand], source: str) -> None:
-    from openmdao.utils.units import is_compatible, valid_units
-
-    from cdadt.cases import AIRCRAFT_INPUTS
-
-    for band in bands:
-        expected = AIRCRAFT_INPUTS[band.name]
-        key = f"{source}: sweep.vary.{band.name}.units"
-        if expected is None:
-            if band.units is not None:
-                raise CaseError(f"{key}: {band.name} is dimensionless and takes no units, got {band.units!r}")
-        elif not valid_units(band.units) or not is_compatible(band.units, expected):
-            raise CaseError(f"{key}: {band.units!r} cannot be converted to {expected!r}")

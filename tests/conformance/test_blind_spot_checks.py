@@ -420,7 +420,7 @@ def test_a_passing_derivative_check_reports_its_worst_error():
 def test_a_mission_reports_where_it_leaves_the_envelope():
     from cdadt.adapter.solve.study import Study, envelope_warnings
 
-    study = Study()
+    study = Study(load_case(settings=["mission.num_nodes=3"]))  # set up, never flown: any size will do
     problem = study.setup()
     problem.final_setup()
 
@@ -500,9 +500,8 @@ def test_a_flown_mission_outside_the_envelope_says_so():
         ENVELOPE = {"mach": (0.0, 0.7)}
 
     lines = []
-    study = Study(progress=lines.append)
-    study.model = NarrowPolar  # the class a case would name, without installing it
-    result = study.run()
+    # The class a case would name, without installing it; 3 nodes: the cruise at Mach 0.78 all the same.
+    result = Study(load_case(settings=["mission.num_nodes=3"]), model=NarrowPolar, progress=lines.append).run()
     assert result.converged
     (left,) = result.envelope_warnings
     assert left.startswith("mach up to 0.78") and "(valid 0 to 0.7," in left
