@@ -27,6 +27,7 @@ from openconcept.examples.B738_sizing import run_738_sizing_analysis
 
 from cdadt.adapter import Study
 from cdadt.adapter.analysis import BLOCK_FUEL
+from cdadt.adapter.engine_surrogate import install_engine_deck
 from cdadt.cases import load_case
 
 WING = ["ac|geom|wing|S_ref", "ac|geom|wing|AR", "ac|geom|wing|c4sweep", "ac|geom|wing|taper", "ac|aero|polar|e"]
@@ -86,6 +87,7 @@ def report(label: str, reference: list[Stopwatch], cdadt: list[Stopwatch]) -> No
 
 
 def main() -> None:
+    install_engine_deck()  # OpenConcept's reference flies cdadt's shipped CFM56 deck too
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5, help="timed missions of each (default 5)")
     parser.add_argument("--num-nodes", type=int, default=11, help="nodes per phase (default 11)")

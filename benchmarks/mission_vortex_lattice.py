@@ -46,6 +46,7 @@ from openconcept.mission import FullMissionWithReserve
 
 from cdadt.adapter import JetTransportAircraft, SizingMissionAnalysis, Study
 from cdadt.adapter.analysis import BLOCK_FUEL, MTOW, convergence_stages, set_stage, set_takeoff_guesses
+from cdadt.adapter.engine_surrogate import install_engine_deck
 from cdadt.cases import load_case
 
 # The mesh of OpenConcept's B738_VLM_drag example (also VLMDragPolar's defaults).
@@ -204,6 +205,7 @@ def summary(problem: om.Problem) -> str:
 
 
 def main() -> None:
+    install_engine_deck()  # OpenConcept's reference flies cdadt's shipped CFM56 deck too
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3, help="timed missions of each (default 3)")
     parser.add_argument("--num-nodes", type=int, default=11, help="nodes per phase (default 11)")

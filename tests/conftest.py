@@ -28,35 +28,99 @@ def make_distribution(tmp_path):
     return make
 
 
+B738_PUBLISHED = {
+    "mtow_kg": 78345.24641812651,
+    "oew_kg": 41748.24144537018,
+    "block_fuel_kg": 15976.705022361986,
+    "total_fuel_kg": 18597.004972801187,
+    "tofl_m": 1599.503626704372,
+}
+"""The shipped B738 case with parabolic_polar at 11 nodes, as published (README, docs).
+
+The same on every machine, because cdadt ships OpenConcept's trained CFM56 deck; tests compare
+with these to ``PUBLISHED_RTOL``.
+"""
+
+PUBLISHED_RTOL = 1e-10
+"""How closely a run reproduces the published numbers: the mission's Newton tolerance, not the machine."""
+
+
+@pytest.fixture(scope="session")
+def published_b738():
+    """Return the published B738 results (:data:`B738_PUBLISHED`) and their tolerance."""
+    return dict(B738_PUBLISHED), PUBLISHED_RTOL
+
+
 PLANFORM_INPUTS = ("ac|geom|wing|S_ref", "ac|geom|wing|AR", "ac|geom|wing|c4sweep", "ac|geom|wing|taper")
 """The wing inputs whose block-fuel totals the mission tests compare with finite differences."""
 
 
+FD_NOISE = 1e-13
+"""Relative noise of a converged mission's block fuel between neighbouring solves.
+
+A central difference of step h carries an error of about FD_NOISE * |f| / h on top of its h²
+truncation. Measured on the B738 (polar, 11 nodes): d(block fuel)/dS_ref = 0.0112 kg/m², a
+near-zero derivative, converges as h² to the analytic value down to a floor of 3e-5 to 5e-5 of
+itself at h/S = 1e-5 (h/S 1e-2: 0.45, 1e-3: 4.5e-3, 1e-4: 8.3e-5), i.e. 4e-14 to 9e-14 of block
+fuel. A derivative is judged against that floor, not against a fixed fraction of itself.
+"""
+
+
+def fd_relative_error(analytic, fd, value, step, rtol=1e-5, scale=None):
+    """Return the error of ``analytic`` against ``fd`` relative to ``|fd|``, the difference's noise allowed for.
+
+    ``value`` is the differenced function's value, ``step`` the absolute step and ``rtol`` the
+    tolerance the result is compared with. The result is below ``rtol`` exactly when
+    ``|analytic - fd| <= rtol |fd| + FD_NOISE |value| / step``: where the noise floor is negligible
+    it is the plain relative error; a derivative near zero is judged against the accuracy its
+    central difference can have. ``scale``, if given, replaces ``|fd|`` (an entry's largest
+    derivative, for a vector whose other entries are near zero by nature).
+    """
+    import numpy as np
+
+    floor = FD_NOISE * np.max(np.abs(value)) / step
+    reference = np.abs(fd) if scale is None else scale
+    return float(np.max(np.abs(analytic - fd) / (reference + floor / rtol)))
+
+
+TOTALS_STEP = 1e-5
+"""The relative step of the block-fuel totals check."""
+
+
 @pytest.fixture(scope="session")
 def block_fuel_totals():
-    """Return ``totals(problem) -> (check_totals data, {input: worst relative error})``.
+    """Return ``totals(problem, wrt=PLANFORM_INPUTS) -> (check_totals data, {input: worst relative error})``.
 
-    Block fuel against the four planform inputs, analytic against central differences (relative
-    step 1e-5) of the converged mission: one definition for every model's mission test.
+    Block fuel against the planform inputs, analytic against central differences (relative step
+    ``TOTALS_STEP``) of the converged mission, errors by :func:`fd_relative_error`: one definition
+    for every model's mission test.
     """
     import numpy as np
 
     from cdadt.adapter.analysis import BLOCK_FUEL
 
-    def totals(problem):
+    def totals(problem, wrt=PLANFORM_INPUTS):
         data = problem.check_totals(
             of=[BLOCK_FUEL],
-            wrt=list(PLANFORM_INPUTS),
+            wrt=list(wrt),
             method="fd",
             form="central",
-            step=1e-5,
+            step=TOTALS_STEP,
             step_calc="rel",
             out_stream=None,
         )
+        fuel = problem.get_val(BLOCK_FUEL)
         errors = {}
-        for (_, wrt), entry in data.items():
+        for (_, name), entry in data.items():
             analytic = entry["J_fwd"] if "J_fwd" in entry else entry["J_rev"]
-            errors[wrt] = float(np.max(np.abs(analytic - entry["J_fd"]) / np.abs(entry["J_fd"])))
+            step = TOTALS_STEP * float(np.max(np.abs(problem.get_val(name))))
+            errors[name] = fd_relative_error(analytic, entry["J_fd"], fuel, step)
         return data, errors
 
     return totals
+
+
+@pytest.fixture(scope="session")
+def fd_error():
+    """Return :func:`fd_relative_error`, for tests that difference other outputs than block fuel."""
+    return fd_relative_error

@@ -228,6 +228,10 @@ def fly_reference():
     """OpenConcept's own B738_sizing example, at NUM_NODES, its solver output swallowed."""
     from openconcept.examples.B738_sizing import run_738_sizing_analysis
 
+    from cdadt.adapter.engine_surrogate import install_engine_deck
+
+    install_engine_deck()  # OpenConcept flies cdadt's shipped CFM56 deck too: the same engine
+
     with contextlib.redirect_stdout(io.StringIO()):
         return run_738_sizing_analysis(num_nodes=NUM_NODES)
 

@@ -19,7 +19,7 @@ def cdadt(*args, cwd=None):
 
 
 @pytest.mark.slow
-def test_run_json_flies_the_b738_and_plots(tmp_path):
+def test_run_json_flies_the_b738_and_plots(tmp_path, published_b738):
     figure = tmp_path / "profile.png"
     completed = cdadt("--json", "--plot", str(figure), cwd=tmp_path)
     assert completed.returncode == 0, completed.stderr
@@ -27,11 +27,9 @@ def test_run_json_flies_the_b738_and_plots(tmp_path):
     assert list(result) == KEYS
     assert result["model"] == "parabolic_polar" and result["converged"] is True
     assert result["message"] is None and result["diagnosis"] is None and result["error"] is None
-    assert result["mtow_kg"] == pytest.approx(78345.113, abs=0.01)
-    assert result["oew_kg"] == pytest.approx(41748.213, abs=0.01)
-    assert result["block_fuel_kg"] == pytest.approx(15976.637, abs=0.01)
-    assert result["total_fuel_kg"] == pytest.approx(18596.900, abs=0.01)
-    assert result["tofl_m"] == pytest.approx(1599.545, abs=0.01)
+    published, rtol = published_b738
+    for key, value in published.items():
+        assert result[key] == pytest.approx(value, rel=rtol, abs=0.0), key
     assert "stage 3/3 (full mission) converged" in completed.stderr
     assert figure.stat().st_size > 10_000
     assert not (tmp_path / "reports").exists()

@@ -269,4 +269,4 @@ def test_a_cold_start_that_fails_numerically_is_flown_by_continuation():
         "full mission",
     ]
     assert not result.stages[0].converged and result.stages[0].diagnosis.kind == "nan"
-    assert result.mtow_kg == pytest.approx(77355.39, rel=1e-6)
+    assert result.mtow_kg == pytest.approx(77355.52808584628, rel=1e-10)

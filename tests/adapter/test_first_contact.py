@@ -1,4 +1,4 @@
-"""First contact: OpenConcept's tqdm hint and the CFM56 surrogate's training log stay off the terminal."""
+"""First contact: OpenConcept's tqdm hint stays off the terminal; the CFM56 deck is the shipped one, trained nowhere."""
 
 from __future__ import annotations
 
@@ -12,8 +12,11 @@ import pytest
 
 from cdadt.adapter import engine_surrogate
 from cdadt.adapter.engine_surrogate import (
+    DECK_PATH,
     cache_directory,
     engine_surrogate_trained,
+    export_engine_deck,
+    install_engine_deck,
     prepare_engine_surrogate,
     stdout_to_file,
 )
@@ -96,3 +99,82 @@ def test_the_cache_is_read_not_written_and_judged_by_its_hash(tmp_path, capfd):
     assert engine_surrogate_trained(tmp_path) is False
     (tmp_path / names[0]).unlink()
     assert engine_surrogate_trained(tmp_path) is False
+
+
+# ------------------------------------------------------------------ the shipped CFM56 deck
+
+
+def test_the_shipped_deck_is_installed_once_and_loaded_without_training(tmp_path):
+    import openmdao.api as om
+    from openconcept.propulsion import CFM56
+
+    assert install_engine_deck(tmp_path) is True
+    assert sorted(path.name for path in tmp_path.iterdir()) == sorted(engine_surrogate._CACHES.values())
+    assert engine_surrogate_trained(tmp_path) is True
+    assert install_engine_deck(tmp_path) is False  # already there: nothing written
+    assert engine_surrogate._holds_shipped_deck(tmp_path, engine_surrogate._shipped_deck())
+
+    # OpenMDAO's KrigingSurrogate loads the installed file instead of training (which would take
+    # ~45 s and print its optimizer's log), and predicts with the shipped hyper-parameters.
+    deck = CFM56(num_nodes=1)
+    x = np.column_stack([np.asarray(deck.options[f"train_{name}"], dtype=float) for name in engine_surrogate._INPUTS])
+    y = np.asarray(deck.options["train_thrust"], dtype=float).reshape(-1, 1)
+    surrogate = om.KrigingSurrogate(training_cache=str(tmp_path / "cfm56thrust_trained.zip"))
+    surrogate.train(x, y)
+    shipped = engine_surrogate._shipped_deck()["thrust"]
+    assert np.array_equal(surrogate.thetas, shipped["thetas"]) and np.array_equal(surrogate.alpha, shipped["alpha"])
+    # It nearly interpolates its training data (3e-5 apart here: the Tikhonov regularization).
+    assert np.allclose(surrogate.predict(x[:5]).ravel(), y[:5].ravel(), rtol=1e-4)
+
+
+def test_a_cache_trained_elsewhere_is_replaced_by_the_shipped_deck(tmp_path):
+    install_engine_deck(tmp_path)
+    path = tmp_path / "cfm56thrust_trained.zip"
+    with np.load(path) as data:
+        fields = {key: np.array(data[key]) for key in data.files}
+    fields["thetas"] = fields["thetas"] * 1.01  # what another machine's optimizer might have found
+    with open(path, "wb") as file:
+        np.savez(file, **fields)
+    assert engine_surrogate_trained(tmp_path) is True  # OpenMDAO would load it: same data hash
+    assert install_engine_deck(tmp_path) is True
+    assert engine_surrogate._holds_shipped_deck(tmp_path, engine_surrogate._shipped_deck())
+
+
+def test_the_deck_is_not_installed_for_other_engine_data(tmp_path, monkeypatch):
+    monkeypatch.setattr(engine_surrogate, "_training_hashes", lambda: dict.fromkeys(engine_surrogate._CACHES, "0" * 32))
+    assert install_engine_deck(tmp_path) is False
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_export_writes_what_install_reads(tmp_path):
+    installed = tmp_path / "cache"
+    installed.mkdir()
+    install_engine_deck(installed)
+    exported = tmp_path / "deck.npz"
+    export_engine_deck(installed, exported)
+    with np.load(exported) as mine, np.load(DECK_PATH) as shipped:
+        assert sorted(mine.files) == sorted(shipped.files)
+        assert all(np.array_equal(mine[key], shipped[key]) for key in shipped.files)
+
+
+@pytest.mark.slow
+def test_the_published_b738_does_not_depend_on_the_blas_thread_count(tmp_path, published_b738):
+    # OpenConcept's own training gave 78,344.93 kg with two BLAS threads and 78,345.25 with one;
+    # with the shipped deck both give the published numbers.
+    import json
+
+    published, rtol = published_b738
+    for threads in ("1", "2"):
+        environment = {**os.environ, "OPENBLAS_NUM_THREADS": threads, "OMP_NUM_THREADS": threads}
+        completed = subprocess.run(
+            [sys.executable, "-m", "cdadt", "run", "--json", "--set", "mission.num_nodes=11"],
+            capture_output=True,
+            text=True,
+            env=environment,
+            cwd=tmp_path,
+            check=False,
+        )
+        assert completed.returncode == 0, completed.stderr
+        result = json.loads(completed.stdout)
+        for key, value in published.items():
+            assert result[key] == pytest.approx(value, rel=rtol, abs=0.0), (threads, key)

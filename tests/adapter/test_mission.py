@@ -31,6 +31,10 @@ TOTALS_RTOL = 1e-5
 def reference():
     from openconcept.examples.B738_sizing import run_738_sizing_analysis
 
+    from cdadt.adapter.engine_surrogate import install_engine_deck
+
+    install_engine_deck()  # OpenConcept flies cdadt's shipped CFM56 deck too: the same engine
+
     previous = os.environ.get("OPENMDAO_REPORTS")
     os.environ["OPENMDAO_REPORTS"] = "0"  # the example's Problem would otherwise write report files
     try:
@@ -69,11 +73,12 @@ def test_polar_mission_reproduces_openconcept_b738(study, reference, attribute, 
 
 
 @pytest.mark.slow
-def test_result_is_the_b738(study):
-    # The reference's own figures at 11 nodes, so a regression in both would still show.
+def test_result_is_the_b738(study, published_b738):
+    # The published figures at 11 nodes, so a regression in both cdadt and the reference would still show.
     result = study.result
-    assert result.mtow_kg == pytest.approx(78345.113, abs=0.01)
-    assert result.block_fuel_kg == pytest.approx(15976.637, abs=0.01)
+    published, rtol = published_b738
+    for key, value in published.items():
+        assert getattr(result, key) == pytest.approx(value, rel=rtol, abs=0.0), key
     assert [stage.converged for stage in result.stages] == [True, True, True]
     assert set(result.as_dict()) == set(result.SUMMARY_KEYS)
     for values in result.profile.values():
@@ -102,20 +107,9 @@ def test_every_phase_flies_the_loads_component_with_the_one_workspace(study):
     assert all(c.options["model"] is PolarLoads for c in components)
 
 
-def check_block_fuel_totals(problem):
-    data = problem.check_totals(
-        of=[BLOCK_FUEL], wrt=WING, method="fd", form="central", step=1e-5, step_calc="rel", out_stream=None
-    )
-    errors = {}
-    for (_, wrt), entry in data.items():
-        analytic, fd = entry["J_fwd"] if "J_fwd" in entry else entry["J_rev"], entry["J_fd"]
-        errors[wrt] = float(np.max(np.abs(analytic - fd) / np.abs(fd)))
-    return data, errors
-
-
 @pytest.fixture(scope="module")
-def totals_check(study):
-    return check_block_fuel_totals(study.problem)
+def totals_check(study, block_fuel_totals):
+    return block_fuel_totals(study.problem, wrt=WING)
 
 
 @pytest.mark.slow

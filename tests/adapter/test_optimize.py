@@ -58,6 +58,10 @@ def openconcept_optimum(case):
     """The same problem on OpenConcept's B738SizingMissionAnalysis, with the plain ScipyOptimizeDriver."""
     from openconcept.examples.B738_sizing import B738SizingMissionAnalysis, set_mission_profile
 
+    from cdadt.adapter.engine_surrogate import install_engine_deck
+
+    install_engine_deck()  # OpenConcept flies cdadt's shipped CFM56 deck too: the same engine
+
     settings = case.optimize
     previous = os.environ.get("OPENMDAO_REPORTS")
     os.environ["OPENMDAO_REPORTS"] = "0"
@@ -171,21 +175,22 @@ def test_plot_draws_history_and_planforms(polar, tmp_path):
 
 
 @pytest.mark.parametrize("model", ["parabolic_polar", "vortex_lattice"])
-def test_first_gradient_matches_central_differences_of_the_converged_mission(model):
+def test_first_gradient_matches_central_differences_of_the_converged_mission(model, fd_error):
     study = OptimizationStudy(wing_case(model=model))
     assert study.run().converged
-    data = study.problem.check_totals(
-        method="fd", form="central", step=1e-5, step_calc="rel", driver_scaling=True, out_stream=None
-    )
+    data = study.problem.check_totals(method="fd", form="central", step=1e-5, step_calc="rel", out_stream=None)
     assert {wrt for _, wrt in data} == set(study.settings.design)
     worst = {}
     for (of, wrt), entry in data.items():
         analytic, fd = entry["J_fwd"] if "J_fwd" in entry else entry["J_rev"], entry["J_fd"]
-        scale = np.max(np.abs(fd))
-        if scale < 1e-10:  # no dependence (span on sweep): the analytic one must be zero too
+        if np.max(np.abs(fd)) < 1e-10:  # no dependence (span on sweep): the analytic one must be zero too
             assert np.max(np.abs(analytic)) < 1e-10, (of, wrt)
             continue
-        worst[of, wrt] = float(np.max(np.abs(analytic - fd)) / scale)
+        step = 1e-5 * float(np.max(np.abs(study.problem.get_val(wrt))))
+        # The entry's largest derivative sets the scale (a throttle vector holds near-zero entries).
+        worst[of, wrt] = fd_error(
+            analytic, fd, study.problem.get_val(of), step, GRADIENT_RTOL, scale=np.max(np.abs(fd))
+        )
     assert max(worst.values()) <= GRADIENT_RTOL, max(worst.items(), key=lambda item: item[1])
     if hasattr(study.workspace, "close"):
         study.workspace.close()

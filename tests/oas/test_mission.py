@@ -20,8 +20,8 @@ NUM_NODES = 11
 PLANFORM = ["ac|geom|wing|S_ref", "ac|geom|wing|AR", "ac|geom|wing|c4sweep", "ac|geom|wing|taper"]
 TOTALS_RTOL = 1e-5
 B738 = TrapezoidalPlanform(area=124.6, aspect_ratio=9.45, sweep=25.0, taper=0.159)
-# parabolic_polar's B738 at 11 nodes (tests/adapter/test_mission.py pins it to OpenConcept's).
-POLAR = {"mtow_kg": 78345.113, "oew_kg": 41748.213, "block_fuel_kg": 15976.637, "tofl_m": 1599.545}
+# parabolic_polar's B738 at 11 nodes, rounded (B738_PUBLISHED in tests/conftest.py).
+POLAR = {"mtow_kg": 78345.246, "oew_kg": 41748.241, "block_fuel_kg": 15976.705, "tofl_m": 1599.504}
 
 
 def fly(model):

@@ -30,8 +30,8 @@ def study():
     study.workspace.close()
 
 
-# parabolic_polar's B738 at 11 nodes (tests/adapter/test_mission.py pins it to OpenConcept's).
-POLAR = {"mtow_kg": 78345.113, "oew_kg": 41748.213, "block_fuel_kg": 15976.637, "tofl_m": 1599.545}
+# parabolic_polar's B738 at 11 nodes, rounded (B738_PUBLISHED in tests/conftest.py).
+POLAR = {"mtow_kg": 78345.246, "oew_kg": 41748.241, "block_fuel_kg": 15976.705, "tofl_m": 1599.504}
 
 
 def test_mission_converges_with_every_stage(study):

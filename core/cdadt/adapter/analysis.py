@@ -22,6 +22,7 @@ from openconcept.utilities import AddSubtractComp
 from openconcept.weights import JetTransportEmptyWeight
 
 from cdadt.adapter.aircraft import aircraft_factory
+from cdadt.adapter.engine_surrogate import install_engine_deck
 from cdadt.cases import AIRCRAFT_INPUTS, PHASES, MissionProfile, Quantity, load_case
 
 __all__ = [
@@ -108,6 +109,7 @@ class SizingMissionAnalysis(om.Group):
 
     def setup(self) -> None:
         """Add the aircraft data, geometry, weights, CLmax, closure and mission."""
+        install_engine_deck()  # before the CFM56 deck is trained: the shipped one, the same on every machine
         loads_model = self.options["loads_model"]
         workspace = self.options["workspace"]
         if workspace is None:
