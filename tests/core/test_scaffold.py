@@ -27,6 +27,8 @@ from cdadt.scaffold import scaffold_model, scaffold_names
 
 MODEL = "scaffold_smoke_polar"
 DISTRIBUTION = "cdadt-scaffold-smoke-polar"
+SCRATCH = "scaffold_scratch_polar"
+"""The name the file-level tests scaffold: one no user would install (the README's example, my_polar, may be)."""
 
 
 def run(*args: str | Path, cwd: Path | None = None, timeout: float = 120.0) -> subprocess.CompletedProcess:
@@ -89,20 +91,20 @@ def installed_scaffold(tmp_path_factory):
 
 
 def test_generated_files(tmp_path):
-    target = scaffold_model("my_polar", tmp_path / "out")
+    target = scaffold_model(SCRATCH, tmp_path / "out")
     files = sorted(str(path.relative_to(target)) for path in target.rglob("*") if path.is_file())
     assert files == [
         "README.md",
-        "cdadt_my_polar/__init__.py",
-        "cdadt_my_polar/loads.py",
-        "cdadt_my_polar/plugin.py",
+        "cdadt_scaffold_scratch_polar/__init__.py",
+        "cdadt_scaffold_scratch_polar/loads.py",
+        "cdadt_scaffold_scratch_polar/plugin.py",
         "pyproject.toml",
         "tests/test_conformance.py",
     ]
     pyproject = (target / "pyproject.toml").read_text()
-    assert '[project.entry-points.cdadt]\nmy_polar = "cdadt_my_polar.plugin"' in pyproject
-    assert 'name = "cdadt-my-polar"' in pyproject
-    assert "parametrize_with_checks([MyPolarLoads])" in (target / "tests/test_conformance.py").read_text()
+    assert '[project.entry-points.cdadt]\nscaffold_scratch_polar = "cdadt_scaffold_scratch_polar.plugin"' in pyproject
+    assert 'name = "cdadt-scaffold-scratch-polar"' in pyproject
+    assert "parametrize_with_checks([ScaffoldScratchPolarLoads])" in (target / "tests/test_conformance.py").read_text()
 
 
 def test_refuses_bad_names_and_non_empty_directories(tmp_path):
@@ -113,7 +115,7 @@ def test_refuses_bad_names_and_non_empty_directories(tmp_path):
     (tmp_path / "full").mkdir()
     (tmp_path / "full" / "keep.txt").write_text("mine")
     with pytest.raises(ValueError, match="not empty"):
-        scaffold_model("my_polar", tmp_path / "full")
+        scaffold_model(SCRATCH, tmp_path / "full")
     assert (tmp_path / "full" / "keep.txt").read_text() == "mine"
 
 
@@ -196,7 +198,7 @@ def test_cli_warns_when_an_installed_model_has_the_name(tmp_path):
 
 
 def test_pyproject_pins_cdadt_names_a_license_and_the_readme_says_how_to_get_pytest(tmp_path):
-    target = scaffold_model("my_polar", tmp_path / "out")
+    target = scaffold_model(SCRATCH, tmp_path / "out")
     project = tomllib.loads((target / "pyproject.toml").read_text())["project"]
     assert project["license"] == {"text": "MIT"}
     (cdadt_requirement,) = [d for d in project["dependencies"] if d.startswith("cdadt")]

@@ -2,6 +2,7 @@
 """Tests of the vortex-lattice engine (cdadt_openavl.lattice)."""
 
 import os
+import shlex
 import shutil
 import signal
 import subprocess
@@ -352,11 +353,25 @@ if {wait}:
 """
 
 
+def _needed_under_tmp() -> list[str]:
+    """The top-level entries of /tmp this interpreter runs from: a venv or checkout that lives there."""
+    import cdadt
+    import cdadt_openavl
+
+    needed = set()
+    for path in (sys.prefix, sys.executable, cdadt.__file__, cdadt_openavl.__file__):
+        parts = Path(path).resolve().parts
+        if len(parts) > 2 and parts[:2] == ("/", "tmp"):
+            needed.add(parts[2])
+    return sorted(needed)
+
+
 def _private_tmp(tmp_path: Path, script: str) -> subprocess.Popen:
     """Run ``script`` with its own /tmp (the bind-mounted ``tmp_path/tmp``), in mount and user namespaces.
 
     MExt hard-codes /tmp/optvl.libs, so a private TMPDIR alone would still share the link with every
-    other optvl process on the machine; planting a stale one there would break them.
+    other optvl process on the machine; planting a stale one there would break them. A venv or
+    checkout that itself lives under /tmp stays visible at its own path inside the private one.
     """
     if shutil.which("unshare") is None:
         pytest.skip("needs unshare(1) for a private /tmp")
@@ -365,7 +380,11 @@ def _private_tmp(tmp_path: Path, script: str) -> subprocess.Popen:
     probe = subprocess.run(["unshare", "-rm", "sh", "-c", 'mount --bind "$0" /tmp', str(private)], capture_output=True)
     if probe.returncode != 0:
         pytest.skip(f"no private /tmp (user and mount namespaces): {probe.stderr.decode().strip()}")
-    command = 'mount --bind "$0" /tmp && exec "$1" -c "$2"'
+    keep = ""
+    for name in _needed_under_tmp():
+        (private / name).mkdir(exist_ok=True)
+        keep += f'mount --bind {shlex.quote("/tmp/" + name)} "$0"/{shlex.quote(name)} && '
+    command = keep + 'mount --rbind "$0" /tmp && exec "$1" -c "$2"'
     env = {**os.environ, "TMPDIR": "/tmp"}
     return subprocess.Popen(
         ["unshare", "-rm", "sh", "-c", command, str(private), sys.executable, script],
