@@ -1130,7 +1130,7 @@ def section_optimize(context: Context) -> None:
     rows.append(("wall time (s)", "", "", *(f"{r.wall_time_s:.1f}" for r in results.values())))
     write_csv(context.path("optimize.csv"), ("Quantity", "Band or limit", "Start", *OPTIMIZED_MODELS), rows)
 
-    figure, (ax,) = new_figure(1, width=9.0, height=5.0)
+    figure, (ax,) = new_figure(1, width=9.0, height=4.4)
     styles = (
         {"color": "0.45", "linestyle": "--"},
         {"color": "tab:blue"},
@@ -1140,7 +1140,7 @@ def section_optimize(context: Context) -> None:
     wings = [("start (B738)", first.planforms["initial"])]
     wings += [(f"{name} optimum", r.planforms["final"]) for name, r in results.items()]
     span = first.constraints.get("span")
-    plot_planforms(ax, wings, span_limit=span.upper if span else None, styles=styles)
+    plot_planforms(ax, wings, span_limit=span.upper if span else None, styles=styles, legend_columns=3)
     ax.set_title("b738_wing: the start and the optima, top view to scale", fontsize="medium")
     figure.savefig(context.path("optimize.png"), dpi=120)
 

@@ -34,8 +34,14 @@ def plot_planforms(
     *,
     span_limit: float | None = None,
     styles: Sequence[Mapping[str, Any]] = (),
+    legend_columns: int = 1,
 ) -> None:
-    """Draw each ``(label, wing)`` on ``ax`` to scale (equal axes), with an optional span limit."""
+    """Draw each ``(label, wing)`` on ``ax`` to scale (equal axes), with an optional span limit.
+
+    The axes keeps the box its layout gives it and widens its data limits to keep the scale, so
+    a wide figure shows no empty band; the legend goes below the figure (``ax``'s figure must use
+    the constrained layout), where it covers neither the wing nor an axis label.
+    """
     defaults = ({"color": "0.45", "linestyle": "--"}, {"color": "tab:blue"}, {"color": "tab:orange"})
     for index, (label, wing) in enumerate(wings):
         style = dict(styles[index] if index < len(styles) else defaults[index % len(defaults)])
@@ -45,12 +51,13 @@ def plot_planforms(
         for side in (-1.0, 1.0):
             ax.axvline(side * span_limit / 2.0, color="tab:red", linewidth=0.8, linestyle=":")
         ax.plot([], [], color="tab:red", linewidth=0.8, linestyle=":", label=f"span limit {span_limit:g} m")
-    ax.set_aspect("equal")
+    ax.set_aspect("equal", adjustable="datalim")
     ax.invert_yaxis()  # top view, nose up
     ax.set_xlabel("spanwise (m)")
     ax.set_ylabel("chordwise, aft (m)")
     ax.grid(True, linewidth=0.3)
-    ax.legend(fontsize="small", loc="upper center", bbox_to_anchor=(0.5, -0.15), ncols=1)
+    handles, labels = ax.get_legend_handles_labels()
+    ax.figure.legend(handles, labels, fontsize="small", loc="outside lower center", ncols=legend_columns)
 
 
 def _wing_label(prefix: str, wing: Mapping[str, float]) -> str:

@@ -26,6 +26,32 @@ _LABELS = {
 }
 
 
+_INPUT_LABELS = {
+    "ac|geom|wing|S_ref": "wing area S_ref",
+    "ac|geom|wing|AR": "wing aspect ratio AR",
+    "ac|geom|wing|c4sweep": "wing quarter-chord sweep Λ",
+    "ac|geom|wing|taper": "wing taper ratio λ",
+    "ac|aero|polar|e": "span efficiency e",
+    "ac|propulsion|engine|rating": "engine rating",
+    "ac|weights|W_payload": "payload",
+}
+
+_UNIT_LABELS = {"m**2": "m²", "deg": "°", "m**3": "m³", "kg": "kg", "m": "m", "lbf": "lbf", "kn": "kn"}
+
+
+def input_label(name: str, units: str | None) -> str:
+    """Return the axis label of a swept aircraft input: what it is in words, then its units.
+
+    >>> input_label("ac|geom|wing|S_ref", "m**2")
+    'wing area S_ref (m²)'
+    >>> input_label("ac|geom|fuselage|length", "ft")
+    'fuselage length (ft)'
+    """
+    parts = name.removeprefix("ac|").split("|")
+    words = _INPUT_LABELS.get(name) or " ".join(parts[1:] if len(parts) > 1 else parts).replace("_", " ")
+    return words + (f" ({_UNIT_LABELS.get(units, units)})" if units else "")
+
+
 def plot_sweep(outcome: SweepOutcome, path: str | Path, result: str = "block_fuel_kg") -> Path:
     """Write the figure of ``outcome``'s ``result`` over its first two swept inputs; return the path.
 
@@ -42,10 +68,7 @@ def plot_sweep(outcome: SweepOutcome, path: str | Path, result: str = "block_fue
     FigureCanvasAgg(figure)
     ax = figure.subplots()
     names = [band.name for band in bands[:2]]
-    labels = [
-        f"{name.removeprefix('ac|')}" + (f" ({band.units})" if band.units else "")
-        for name, band in zip(names, bands, strict=False)
-    ]
+    labels = [input_label(name, band.units) for name, band in zip(names, bands, strict=False)]
     converged = [p for p in points if p.converged and np.isfinite(p.values[result])]
     failed = [p for p in points if not p.converged]
     value = np.array([p.values[result] for p in converged])

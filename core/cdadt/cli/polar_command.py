@@ -77,7 +77,12 @@ def run(args: argparse.Namespace) -> int:
         CL=CL_GRID, mach=mach, altitude=altitude, dynamic_pressure=0.5 * _GAMMA * pressure * mach**2
     )
 
-    names = list(dict.fromkeys(args.models)) or [r.model_name for r in installed_models() if r.status == "ok"]
+    # By default the complete models: an increment's drag is a term of a buildup, not a polar.
+    names = list(dict.fromkeys(args.models)) or [
+        r.model_name
+        for r in installed_models()
+        if r.status == "ok" and getattr(r.model_class, "ROLE", "complete") == "complete"
+    ]
     if not names:
         raise ValueError("no loads models are installed (pip install cdadt-polar, for one)")
     results = {name: _evaluate(get_model(name), planform, condition, span_efficiency) for name in names}
@@ -90,7 +95,7 @@ def run(args: argparse.Namespace) -> int:
         if result["error"] is not None:
             print(f"cdadt: {name}: {result['error']}", file=sys.stderr)
     if args.plot:
-        _plot(args.plot, planform, mach, results)
+        _plot(args.plot, planform, mach, altitude, results)
         if not args.json:
             print(f"wrote {args.plot}")
     return 0 if all(result["error"] is None for result in results.values()) else 1
@@ -157,6 +162,8 @@ def _evaluate(model: Any, planform: Any, condition: Any, span_efficiency: float)
         if callable(close):
             close()
     cl = np.asarray(condition.CL, dtype=float)
+    if getattr(model, "ROLE", "complete") != "complete":  # no induced drag: CL²/(π AR CD) is no span efficiency
+        return {"CD": [float(x) for x in cd], "e": [None] * len(cd), "error": None}
     with np.errstate(divide="ignore", invalid="ignore"):
         e = cl**2 / (math.pi * planform.aspect_ratio * cd)
     return {
@@ -215,7 +222,7 @@ def _check_plot_target(path: str) -> None:
         raise ValueError(f"--plot {path!r}: cannot write to {directory!r}")
 
 
-def _plot(path: str, planform: Any, mach: float, results: dict[str, Any]) -> None:
+def _plot(path: str, planform: Any, mach: float, altitude: float, results: dict[str, Any]) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -227,15 +234,17 @@ def _plot(path: str, planform: Any, mach: float, results: dict[str, Any]) -> Non
             continue
         drag_axes.plot(result["CD"], CL_GRID, marker="o", markersize=3, label=name)
         points = [(cl, e) for cl, e in zip(CL_GRID, result["e"], strict=True) if e is not None]
-        efficiency_axes.plot(*zip(*points, strict=True), marker="o", markersize=3, label=name)
+        if points:
+            efficiency_axes.plot(*zip(*points, strict=True), marker="o", markersize=3, label=name)
     drag_axes.set(xlabel="CD (CD0 = 0)", ylabel="CL", title="drag polar")
     efficiency_axes.set(xlabel="CL", ylabel="e = CL² / (π AR CD)", title="span efficiency")
     for axes in (drag_axes, efficiency_axes):
         axes.grid(True, linewidth=0.3)
-        axes.legend(fontsize="small")
+        if axes.get_legend_handles_labels()[0]:
+            axes.legend(fontsize="small")
     figure.suptitle(
         f"S {planform.area:g} m², AR {planform.aspect_ratio:g}, sweep {planform.sweep:g}°, "
-        f"taper {planform.taper:g}, Mach {mach:g}"
+        f"taper {planform.taper:g}; Mach {mach:g} at {altitude:,.0f} m"
     )
     figure.savefig(path, dpi=120)
     pyplot.close(figure)
