@@ -315,3 +315,23 @@ def test_axes_are_labelled_in_words_with_readable_units():
     assert input_label("ac|geom|wing|AR", None) == "wing aspect ratio AR"
     assert input_label("ac|geom|fuselage|length", "ft") == "fuselage length (ft)"
     assert input_label("ac|num_passengers_max", None) == "num passengers max"
+
+
+def test_an_infeasible_point_names_the_limit_it_lies_beyond(tmp_path, fake_missions):
+    from cdadt.cli.sweep_command import _feasibility
+
+    sweep = settings(
+        design="lhs", samples=12, seed=1, vary={S_REF: {"lower": 100, "upper": 150}, AR: {"lower": 8, "upper": 12}}
+    )
+    outcome = run_sweep(tmp_path / "limits.db", plan_for(sweep))
+    for result in outcome.results:
+        violated = result.violated(sweep.limits)
+        row = result.as_dict(sweep.limits)
+        assert row["violated"] == violated and row["feasible"] == (result.converged and not violated)
+        if not result.converged:
+            assert _feasibility(result, sweep.limits) == "FAILED" and violated == []
+        elif violated:
+            assert _feasibility(result, sweep.limits) == f"no ({', '.join(violated)} beyond limit)"
+            assert (result.values["tofl_m"] > sweep.limits.tofl_m) == ("TOFL" in violated)
+            assert (result.values["span_m"] > sweep.limits.span_m) == ("span" in violated)
+    assert any(result.violated(sweep.limits) for result in outcome.results)

@@ -137,7 +137,8 @@ def check_optimize(case: Case) -> OptimizeSettings:
         if not band.contains(value):
             raise CaseError(
                 f"{key}: the start {value:g}{_unit_text(band.units)} (the case's value) lies outside "
-                f"the band [{band.lower:g}, {band.upper:g}]"
+                f"the band [{band.lower:g}, {band.upper:g}]: widen the band, or move the start into it with "
+                f"--set 'overrides.{name}=...'"
             )
     for name, band in settings.constraints.items():
         key = f"{case.source}: optimize.constraints.{name}"

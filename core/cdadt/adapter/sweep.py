@@ -103,7 +103,14 @@ class PointResult:
 
     def feasible(self, limits: SweepLimits) -> bool:
         """Return whether the point converged within the field-length and span limits."""
-        return self.converged and self.values["tofl_m"] <= limits.tofl_m and self.values["span_m"] <= limits.span_m
+        return self.converged and not self.violated(limits)
+
+    def violated(self, limits: SweepLimits) -> list[str]:
+        """Return the limits a converged point lies beyond (``"TOFL"``, ``"span"``), in that order."""
+        if not self.converged:
+            return []
+        beyond = [("TOFL", self.values["tofl_m"] > limits.tofl_m), ("span", self.values["span_m"] > limits.span_m)]
+        return [name for name, exceeded in beyond if exceeded]
 
     def as_dict(self, limits: SweepLimits) -> dict[str, Any]:
         """Return the flat record ``--json`` and ``--csv`` show (NaN as ``None``)."""
@@ -113,6 +120,7 @@ class PointResult:
             **{key: value if math.isfinite(value) else None for key, value in numbers.items()},
             "converged": self.converged,
             "feasible": self.feasible(limits),
+            "violated": self.violated(limits),
             "wall_time_s": self.wall_time_s,
             "message": self.message,
             "diagnosis": self.diagnosis,

@@ -173,7 +173,9 @@ def run(args: argparse.Namespace) -> int:
         )
     total = sum(len(run.results) for run in runs)
     failed = sum(not run.report.passed(args.strict) for run in runs)
-    print(f"\n{total} checks on {len(runs)} models; {failed} model(s) failed{' (strict)' if args.strict else ''}")
+    models = "1 model" if len(runs) == 1 else f"{len(runs)} models"
+    failures = "1 model failed" if failed == 1 else f"{failed} models failed"
+    print(f"\n{total} checks on {models}; {failures}{' (strict)' if args.strict else ''}")
     return 0 if passed else 1
 
 

@@ -23,5 +23,5 @@ def run(args: argparse.Namespace) -> int:
     warning = installed_model_warning(args.name)
     if warning:
         print(f"cdadt: warning: {warning}", file=sys.stderr)
-    print(f"wrote {target}/ — next:\n  pip install -e {target}\n  cdadt check {args.name}")
+    print(f'wrote {target}/ — next:\n  pip install -e "{target}[test]"\n  cdadt check {args.name}')
     return 0

@@ -221,7 +221,7 @@ def _report(args: argparse.Namespace, outcome: SweepOutcome) -> None:
                 _kg(result.values["mtow_kg"]),
                 _kg(result.values["tofl_m"]),
                 f"{result.values['span_m']:.2f}",
-                "FAILED" if not result.converged else ("yes" if result.feasible(settings.limits) else "no"),
+                _feasibility(result, settings.limits),
             )
             for result in results
         ]
@@ -277,3 +277,11 @@ def _without_jobs(argv: list[str]) -> list[str]:
         elif not arg.startswith("--jobs="):
             kept.append(arg)
     return kept
+
+
+def _feasibility(result, limits) -> str:
+    """The table's feasible column: yes, no with the limits exceeded, or FAILED."""
+    if not result.converged:
+        return "FAILED"
+    violated = result.violated(limits)
+    return f"no ({', '.join(violated)} beyond limit)" if violated else "yes"

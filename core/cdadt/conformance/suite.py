@@ -83,7 +83,10 @@ def check_description(check: Check) -> str:
     """Return the first line of a check's docstring: what ``cdadt check --list`` shows."""
     doc = (getattr(check, "__doc__", None) or "").strip()
     line = doc.splitlines()[0].strip().replace("``", "") if doc else ""
-    return line[len("Check ") :].capitalize() if line.startswith("Check ") else line
+    if not line.startswith("Check "):
+        return line
+    rest = line[len("Check ") :]
+    return rest[:1].upper() + rest[1:]  # str.capitalize would lower-case the rest: "AerodynamicLoads"
 
 
 def checks_named(ids: Iterable[str]) -> list[Check]:
