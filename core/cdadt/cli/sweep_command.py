@@ -280,7 +280,7 @@ def _without_jobs(argv: list[str]) -> list[str]:
 
 
 def _feasibility(result, limits) -> str:
-    """The table's feasible column: yes, no with the limits exceeded, or FAILED."""
+    """Return the table's feasible column: yes, no with the limits exceeded, or FAILED."""
     if not result.converged:
         return "FAILED"
     violated = result.violated(limits)
