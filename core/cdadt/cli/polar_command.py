@@ -33,10 +33,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "polar",
         help="compare the drag polars and span efficiency of installed models on one wing",
         description="Evaluate installed loads models on one wing at one Mach number (CD0 = 0) and show their "
-        "lift-dependent drag and span efficiency side by side. Default: every installed model, the B738 "
-        "case's wing and cruise point.",
+        "lift-dependent drag and span efficiency side by side. Default: every installed complete model "
+        "(an increment, such as korn_wave, only when named), the B738 case's wing and cruise point.",
     )
-    parser.add_argument("models", nargs="*", metavar="MODEL", help="model_name to compare (default: all installed)")
+    parser.add_argument(
+        "models", nargs="*", metavar="MODEL", help="model_name to compare (default: all installed complete models)"
+    )
     parser.add_argument(
         "--wing",
         metavar="S,AR,SWEEP,TAPER",
