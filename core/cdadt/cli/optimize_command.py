@@ -74,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
         # SciPy's FutureWarning about an OpenMDAO internal is noise to a user of this command.
         warnings.filterwarnings("ignore", category=FutureWarning, module=r"scipy\.sparse")
         from cdadt.adapter.drivers.optimize import OptimizationStudy
-        from cdadt.adapter.engine_surrogate import prepare_engine_surrogate
+        from cdadt.adapter.mission.engine_surrogate import prepare_engine_surrogate
 
         study = OptimizationStudy(
             case, progress=progress, on_evaluation=iteration, record=args.record, iprint=2 if args.verbose else -1

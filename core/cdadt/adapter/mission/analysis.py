@@ -19,6 +19,7 @@ from openconcept.utilities import AddSubtractComp
 from openconcept.weights import JetTransportEmptyWeight
 
 from cdadt.adapter.mission.aircraft import aircraft_factory
+from cdadt.adapter.mission.engine_surrogate import install_engine_deck
 from cdadt.cases import Quantity, load_case
 from cdadt.schema import AIRCRAFT_INPUTS, RESULTS, WING_AREA, WING_ASPECT_RATIO, WING_TAPER
 
@@ -102,6 +103,7 @@ class SizingMissionAnalysis(om.Group):
 
     def setup(self) -> None:
         """Add the aircraft data, geometry, weights, CLmax, closure and mission."""
+        install_engine_deck()  # before the CFM56 deck is trained: the shipped one, the same on every machine
         loads_model = self.options["loads_model"]
         workspace = self.options["workspace"]
         if workspace is None:
