@@ -3,13 +3,22 @@
 A model distribution registers an entry point in the group ``cdadt`` whose object implements the
 ``cdadt_models`` hook (see :mod:`cdadt.hookspecs`). Discovery loads each entry point on its own,
 so a plugin that fails to import, whose hook raises, or that returns something that is not a
-valid model becomes one *broken* record with its reason, and never hides the others.
+valid model becomes one *broken* record with its reason, and never hides the others. A model
+written for a models API this cdadt does not provide (its
+:attr:`~cdadt.models.AerodynamicLoads.REQUIRES_API`) is an *incompatible* record, with the reason,
+and is never built.
+
+Resolving names for a mission also applies the models' :attr:`~cdadt.models.AerodynamicLoads.ROLE`:
+a mission flies a *complete* model, alone or as the base of a buildup followed by *increments*;
+anything else is refused with the name to use instead. A name that is not installed is answered
+with the installed names closest to it.
 
 Nothing is cached between calls: the caller decides how often to look.
 """
 
 from __future__ import annotations
 
+import difflib
 from collections import defaultdict
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, replace
@@ -19,13 +28,23 @@ from typing import Any, Literal
 import pluggy
 
 from cdadt import hookspecs
+from cdadt.models import API_VERSION
 from cdadt.models.composite import SEPARATOR, compose
-from cdadt.models.contract import contract_problems
+from cdadt.models.contract import class_problem, contract_problems, requires_api_problem
 from cdadt.models.loads import AerodynamicLoads
 
-__all__ = ["InstalledModel", "PluginError", "compose_installed", "get_model", "installed_models"]
+__all__ = [
+    "InstalledModel",
+    "PluginError",
+    "api_incompatibility",
+    "compose_installed",
+    "distribution_license",
+    "get_model",
+    "installed_models",
+    "unknown_model_message",
+]
 
-Status = Literal["ok", "broken"]
+Status = Literal["ok", "broken", "incompatible"]
 
 
 class PluginError(LookupError):
@@ -43,6 +62,7 @@ class InstalledModel:
     entry_point: str
     status: Status
     error: str | None = None
+    license: str = ""
 
     @property
     def class_path(self) -> str | None:
@@ -57,12 +77,26 @@ class InstalledModel:
             return ()
         return tuple(getattr(self.model_class, "DRAG_DEPENDS_ON", ()))
 
+    @property
+    def role(self) -> str | None:
+        """The class's ``ROLE`` (``"complete"`` or ``"increment"``), or ``None`` without a class."""
+        return None if self.model_class is None else getattr(self.model_class, "ROLE", None)
+
+    @property
+    def requires_api(self) -> tuple[int, int] | None:
+        """The class's ``REQUIRES_API``, or ``None`` without a class."""
+        return None if self.model_class is None else getattr(self.model_class, "REQUIRES_API", None)
+
     def as_dict(self) -> dict[str, Any]:
         """Return the JSON record ``cdadt models --json`` prints."""
+        api = self.requires_api
         return {
             "model_name": self.model_name,
+            "role": self.role,
             "distribution": self.distribution,
             "version": self.version,
+            "license": self.license,
+            "requires_api": list(api) if isinstance(api, tuple) else None,
             "class": self.class_path,
             "drag_depends_on": list(self.drag_depends_on) if self.status == "ok" else [],
             "status": self.status,
@@ -97,21 +131,25 @@ def get_model(model_name: str, entry_points: Iterable[metadata.EntryPoint] | Non
 
     ``vortex_lattice+korn_wave`` is :func:`cdadt.models.compose` of the installed
     ``vortex_lattice`` and ``korn_wave``, each with its default options (see
-    :func:`compose_installed` for options).
+    :func:`compose_installed` for options). One name may be an increment: it is a valid loads
+    model, which the conformance suite and ``cdadt polar`` evaluate alone.
 
     Raises
     ------
     PluginError
-        If no installed model has that name (the message lists the installed ones), or the
-        model's plugin is broken or its name is registered twice (the message says which); for
-        a composite, naming the part, and also when a part is empty or appears twice.
+        If no installed model has that name (the message suggests the closest installed names
+        and lists them all), or the model's plugin is broken or incompatible or its name is
+        registered twice (the message says which); for a composite, naming the part, and also
+        when a part is empty or appears twice, or is not of the role its place needs.
     """
-    return compose_installed([(part, {}) for part in model_name.split(SEPARATOR)], entry_points)
+    return compose_installed([(part, {}) for part in model_name.split(SEPARATOR)], entry_points, complete=False)
 
 
 def compose_installed(
     parts: Sequence[tuple[str, Mapping[str, Any]]],
     entry_points: Iterable[metadata.EntryPoint] | None = None,
+    *,
+    complete: bool = True,
 ) -> type[AerodynamicLoads]:
     """Return the installed models ``parts`` name, each configured with its options, composed.
 
@@ -121,11 +159,16 @@ def compose_installed(
         The base first, then the increments. One part returns that model, configured.
     entry_points : iterable of importlib.metadata.EntryPoint, optional
         Where to look (default: the installed entry points).
+    complete : bool
+        Whether the result must be a model a mission can fly (default): the base a complete
+        model (``ROLE``) and every other part an increment. ``False`` lets a single part be an
+        increment; a buildup's parts are held to their roles either way.
 
     Raises
     ------
     PluginError
-        Naming the part that is not installed, is broken, is empty or appears twice.
+        Naming the part that is not installed, is broken or incompatible, is empty, appears
+        twice or has the wrong role, with the name to use instead.
     LoadsError
         Naming the part that refuses an option (from its ``configured()``).
     """
@@ -138,20 +181,66 @@ def compose_installed(
     if repeated:
         raise PluginError(f"loads model {repeated[0]!r} appears more than once{where}; each model may be added once")
     records = installed_models(entry_points)
-    classes = [_installed(records, name, where).configured(**options) for name, options in parts]
-    return compose(*classes)
+    found = [_installed(records, name, where) for name, _ in parts]
+    if complete or len(found) > 1:
+        _check_roles(records, found)
+    return compose(*(cls.configured(**options) for cls, (_, options) in zip(found, parts, strict=True)))
+
+
+def _check_roles(records: list[InstalledModel], found: list[type[AerodynamicLoads]]) -> None:
+    """Refuse an increment as the base and a complete model after it, naming the model to fly instead."""
+
+    def role(cls: type[AerodynamicLoads]) -> str:
+        return getattr(cls, "ROLE", "complete")
+
+    def installed(kind: str) -> list[str]:
+        return sorted({r.model_name for r in records if r.status == "ok" and r.model_name and r.role == kind})
+
+    base, *added = found
+    if role(base) != "complete":
+        given = [cls.model_name for cls in found if role(cls) == "complete"]
+        # A complete part named later, else the default case's model: the buildup most likely meant.
+        from cdadt.cases.case import ModelChoice
+
+        bases = installed("complete")
+        example = given[0] if given else ModelChoice.name if ModelChoice.name in bases else (bases or ["BASE"])[0]
+        fix = SEPARATOR.join([example, *(cls.model_name for cls in found if role(cls) != "complete")])
+        raise PluginError(
+            f"{base.model_name} is an increment (drag added to a complete model's), not a model a mission can "
+            f"fly alone or build on; use it as `{fix}` (complete models: {', '.join(bases) or 'none installed'})"
+        )
+    for cls in added:
+        if role(cls) != "increment":
+            raise PluginError(
+                f"{cls.model_name} is a complete model, so it cannot be added to {base.model_name}: its drag "
+                f"already holds what {base.model_name}'s does, which would count twice; fly one complete model "
+                f"as the base and add increments after it (increments: {', '.join(installed('increment')) or 'none'})"
+            )
 
 
 def _installed(records: list[InstalledModel], model_name: str, where: str) -> type[AerodynamicLoads]:
     matches = [r for r in records if r.model_name == model_name]
     if not matches:
         names = sorted({r.model_name for r in records if r.model_name and r.status == "ok"})
-        listed = ", ".join(names) if names else "none"
-        raise PluginError(f"no installed loads model is named {model_name!r}{where}; installed: {listed}")
+        raise PluginError(unknown_model_message(model_name, names, where))
     broken = [r for r in matches if r.status != "ok"]
     if broken:
         raise PluginError(f"loads model {model_name!r}{where} cannot be used: {broken[0].error}")
     return matches[0].model_class  # type: ignore[return-value]
+
+
+def unknown_model_message(model_name: str, installed: Sequence[str], where: str = "") -> str:
+    """Return the sentence for a model name nobody installed: the closest names first, then all.
+
+    Examples
+    --------
+    >>> print(unknown_model_message("vortex_latice", ["korn_wave", "vortex_lattice"]))
+    no installed loads model is named 'vortex_latice'; did you mean vortex_lattice? installed: korn_wave, vortex_lattice
+    """
+    close = difflib.get_close_matches(model_name, installed, n=3, cutoff=0.6)
+    hint = f"; did you mean {' or '.join(close)}?" if close else ";"
+    listed = ", ".join(installed) if installed else "none"
+    return f"no installed loads model is named {model_name!r}{where}{hint} installed: {listed}"
 
 
 def _group_entry_points() -> Iterable[metadata.EntryPoint]:
@@ -174,13 +263,52 @@ def _distribution(entry_point: metadata.EntryPoint) -> tuple[str, str]:
     return (dist.metadata["Name"] or dist.name, dist.version)
 
 
+def distribution_license(dist: metadata.Distribution | None) -> str:
+    """Return a distribution's license as one short name: its SPDX expression, or ``"unknown"``.
+
+    Read from the metadata's ``License-Expression``, else a one-line ``License``, else the last
+    part of a ``License ::`` classifier.
+    """
+    if dist is None:
+        return "unknown"
+    fields = dist.metadata
+    stated = (fields.get("License-Expression") or "").strip()
+    text = (fields.get("License") or "").strip()
+    if not stated and text and "\n" not in text and len(text) <= 40:
+        stated = text
+    if not stated:
+        classifiers = [c for c in fields.get_all("Classifier") or [] if c.startswith("License ::")]
+        stated = classifiers[0].rsplit("::", 1)[-1].strip() if classifiers else ""
+    return stated or "unknown"
+
+
+def api_incompatibility(required: tuple[int, int], provided: tuple[int, int] = API_VERSION) -> str | None:
+    """Say why a model written for models API ``required`` cannot run on ``provided``, if it cannot.
+
+    A newer major version, or a newer minor version of the same major one, is incompatible; a
+    minor release only adds, so an older minor version is not.
+
+    Examples
+    --------
+    >>> api_incompatibility((2, 0), (1, 1))
+    'written for models API 2.0; this cdadt provides 1.1'
+    >>> api_incompatibility((1, 0), (1, 1)) is None
+    True
+    """
+    major, minor = required
+    if major > provided[0] or (major == provided[0] and minor > provided[1]):
+        return f"written for models API {major}.{minor}; this cdadt provides {provided[0]}.{provided[1]}"
+    return None
+
+
 def _load(manager: pluggy.PluginManager, entry_point: metadata.EntryPoint) -> list[InstalledModel]:
     """Load one entry point and validate what its hook returns; never raises."""
     distribution, version = _distribution(entry_point)
+    license_ = distribution_license(getattr(entry_point, "dist", None))
     label = f"{entry_point.name} = {entry_point.value}"
     plugin_id = f"{distribution}:{entry_point.name}"
 
-    def broken(error: str, obj: object = None) -> InstalledModel:
+    def broken(error: str, obj: object = None, status: Status = "broken") -> InstalledModel:
         name = getattr(obj, "model_name", None)
         cls = obj if isinstance(obj, type) and issubclass(obj, AerodynamicLoads) else None
         return InstalledModel(
@@ -189,8 +317,9 @@ def _load(manager: pluggy.PluginManager, entry_point: metadata.EntryPoint) -> li
             distribution=distribution,
             version=version,
             entry_point=label,
-            status="broken",
+            status=status,
             error=error,
+            license=license_,
         )
 
     try:
@@ -211,6 +340,12 @@ def _load(manager: pluggy.PluginManager, entry_point: metadata.EntryPoint) -> li
 
     records = []
     for obj in contributed:
+        # The API a model was written for decides first: a newer API's contract is not ours to judge.
+        declared = class_problem(obj) or requires_api_problem(obj)
+        incompatible = None if declared else api_incompatibility(obj.REQUIRES_API)
+        if incompatible:
+            records.append(broken(incompatible, obj, status="incompatible"))
+            continue
         problems = contract_problems(obj)
         if problems:
             records.append(broken("; ".join(problems), obj))
@@ -223,6 +358,7 @@ def _load(manager: pluggy.PluginManager, entry_point: metadata.EntryPoint) -> li
                 version=version,
                 entry_point=label,
                 status="ok",
+                license=license_,
             )
         )
     if not records:

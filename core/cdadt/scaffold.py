@@ -104,6 +104,9 @@ class $cls(AerodynamicLoads):
     """Induced drag with an aspect-ratio-dependent Oswald efficiency."""
 
     model_name: ClassVar[str] = "$model_name"
+    # The models API this was written against (cdadt.models.API_VERSION when it was generated):
+    # a cdadt that lacks it lists the model as incompatible instead of building it.
+    REQUIRES_API: ClassVar[tuple[int, int]] = $requires_api
     DRAG_DEPENDS_ON: ClassVar[tuple[str, ...]] = ("CL", "CD0", "AR")
     # Where the estimate is meant to be used; a mission outside it is reported, not refused.
     ENVELOPE: ClassVar[dict[str, tuple[float, float]]] = {"AR": (2.0, 40.0)}
@@ -257,6 +260,9 @@ def scaffold_model(model_name: str, directory: Path | str | None = None) -> Path
     if target.exists() and any(target.iterdir()):
         raise ValueError(f"{target} is not empty; choose a new directory for the model")
     values["cdadt_requirement"] = _cdadt_requirement()
+    from cdadt.models import API_VERSION
+
+    values["requires_api"] = repr(tuple(API_VERSION))
     files = {
         "pyproject.toml": PYPROJECT,
         "README.md": README,

@@ -9,7 +9,7 @@ comes from here; nothing is pasted. The sections:
 parity
     OpenConcept's ``B738_sizing`` example and the cdadt study of the shipped B738 case with
     ``parabolic_polar``, flown in this process; then the same case with ``vortex_lattice``, and
-    the mission results of every installed model in one table.
+    the mission results of every installed complete model in one table.
 gradients
     Per shipped model and gradient name, the conformance suite's error measure against central
     finite differences at the best step, worst over the conformance panel.
@@ -271,7 +271,8 @@ def section_parity(context: Context) -> None:
     )
     flown = {"parabolic_polar": polar, "vortex_lattice": lattice}
     for record in installed_models():
-        if record.status == "ok" and record.model_name not in flown:
+        # An increment is not an aircraft's drag: a mission refuses it alone (its ROLE).
+        if record.status == "ok" and record.role == "complete" and record.model_name not in flown:
             from cdadt.adapter import Study
 
             case = load_case(model=record.model_name, settings=[f"mission.num_nodes={NUM_NODES}"])
@@ -279,7 +280,7 @@ def section_parity(context: Context) -> None:
     names = sorted(flown)
 
     def cell(name: str, attribute: str) -> str:
-        # A model that does not close the mission (an increment flown alone, say) is reported, not fatal.
+        # A model that does not close the mission is reported, not fatal.
         return f"{getattr(flown[name], attribute):.1f}" if flown[name].converged else "not converged"
 
     write_csv(

@@ -68,7 +68,8 @@ def test_parabolic_polar_is_installed_and_found_by_name():
 
 def test_unknown_name_lists_the_installed_ones():
     with pytest.raises(
-        PluginError, match="no installed loads model is named 'vortex_latice'; installed: .*parabolic_polar"
+        PluginError,
+        match=r"no installed loads model is named 'vortex_latice'; did you mean vortex_lattice\? installed: .*polar",
     ):
         get_model("vortex_latice")
 
@@ -165,8 +166,11 @@ def test_cli_models_json_lists_polar_ok():
     (polar,) = [r for r in records if r["model_name"] == "parabolic_polar"]
     assert polar == {
         "model_name": "parabolic_polar",
+        "role": "complete",
         "distribution": "cdadt-polar",
         "version": polar["version"],
+        "license": "MIT",
+        "requires_api": [1, 1],
         "class": "cdadt_polar.polar.PolarLoads",
         "drag_depends_on": ["CL", "CD0", "e", "AR"],
         "status": "ok",

@@ -22,6 +22,7 @@ from pathlib import Path
 import pytest
 
 from cdadt.conformance import check_ids
+from cdadt.models import API_VERSION
 from cdadt.plugins import PluginError, get_model
 from cdadt.scaffold import scaffold_model, scaffold_names
 
@@ -103,6 +104,10 @@ def test_generated_files(tmp_path):
     assert '[project.entry-points.cdadt]\nmy_polar = "cdadt_my_polar.plugin"' in pyproject
     assert 'name = "cdadt-my-polar"' in pyproject
     assert "parametrize_with_checks([MyPolarLoads])" in (target / "tests/test_conformance.py").read_text()
+    assert (
+        f"REQUIRES_API: ClassVar[tuple[int, int]] = {tuple(API_VERSION)!r}\n"
+        in (target / "cdadt_my_polar/loads.py").read_text()
+    )
 
 
 def test_refuses_bad_names_and_non_empty_directories(tmp_path):
@@ -137,8 +142,11 @@ def test_models_lists_it_from_its_own_distribution(installed_scaffold):
     assert records == [
         {
             "model_name": MODEL,
+            "role": "complete",
             "distribution": DISTRIBUTION,
             "version": "0.1.0",
+            "license": "MIT",
+            "requires_api": list(API_VERSION),
             "class": "cdadt_scaffold_smoke_polar.loads.ScaffoldSmokePolarLoads",
             "drag_depends_on": ["CL", "CD0", "AR"],
             "status": "ok",

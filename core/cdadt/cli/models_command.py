@@ -1,4 +1,10 @@
-"""``cdadt models``: list the installed loads models and whether each one loads."""
+"""``cdadt models``: list the installed loads models, what each is, and whether it loads.
+
+Each row: the model's name, its role (a complete model, or an increment for a buildup), the
+distribution providing it with its version and license, the models API it was written for, what
+its drag depends on, and its status (``ok``, ``broken`` or ``incompatible``, with the reason on
+stderr). Exit 1 when any plugin is not ``ok``.
+"""
 
 from __future__ import annotations
 
@@ -28,18 +34,22 @@ def run(args: argparse.Namespace) -> int:
         rows = [
             (
                 record.model_name or f"({record.entry_point})",
+                record.role or "",
                 record.distribution,
                 record.version,
+                record.license,
+                ".".join(map(str, record.requires_api)) if isinstance(record.requires_api, tuple) else "",
                 ", ".join(record.drag_depends_on),
                 record.status,
             )
             for record in records
         ]
-        print(format_table(("model", "distribution", "version", "depends on", "status"), rows))
+        headers = ("model", "role", "distribution", "version", "license", "API", "depends on", "status")
+        print(format_table(headers, rows))
         for record in records:
             if record.status != "ok":
                 print(
-                    f"cdadt: broken plugin {record.distribution} ({record.entry_point}): {record.error}",
+                    f"cdadt: {record.status} plugin {record.distribution} ({record.entry_point}): {record.error}",
                     file=sys.stderr,
                 )
     return 0 if all(record.status == "ok" for record in records) else 1

@@ -188,9 +188,10 @@ def discover(names: Sequence[str] = ()) -> list[Target]:
     missing = [name for name in missing if "+" not in name]
     unnamed = [r for r in records if r["model_name"] is None]
     for name in missing:
-        listed = ", ".join(installed) or "none"
+        from cdadt.plugins import unknown_model_message  # words only: discovery itself runs in a worker
+
         hint = f"; {len(unnamed)} plugin(s) failed to load, reported below" if unnamed else ""
-        targets.append(Target(name, "", None, f"no installed loads model is named {name!r}; installed: {listed}{hint}"))
+        targets.append(Target(name, "", None, unknown_model_message(name, installed) + hint))
     if missing:
         # A plugin that failed to load may be the one meant to provide a missing name.
         for record in unnamed:

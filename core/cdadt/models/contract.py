@@ -9,7 +9,7 @@ from __future__ import annotations
 import inspect
 
 from cdadt.models.envelope import envelope_problem as _envelope_problem
-from cdadt.models.loads import AerodynamicLoads
+from cdadt.models.loads import AerodynamicLoads, requires_api_problem, role_problem
 
 __all__ = [
     "abstract_problem",
@@ -20,6 +20,8 @@ __all__ = [
     "envelope_problem",
     "gradient_names_problem",
     "model_name_problem",
+    "requires_api_problem",
+    "role_problem",
 ]
 
 
@@ -99,6 +101,8 @@ def contract_problems(obj: object) -> list[str]:
         gradient_names_problem,
         depends_on_problem,
         envelope_problem,
+        role_problem,
+        requires_api_problem,
         abstract_problem,
         drag_override_problem,
     )

@@ -22,7 +22,10 @@ from cdadt.models.errors import LoadsError
 from cdadt.models.planform import Planform
 from cdadt.models.validation import finite_vector
 
-__all__ = ["AerodynamicLoads", "FlightCondition", "LoadsError"]
+__all__ = ["MODEL_ROLES", "AerodynamicLoads", "FlightCondition", "LoadsError"]
+
+MODEL_ROLES: tuple[str, ...] = ("complete", "increment")
+"""The values :attr:`AerodynamicLoads.ROLE` may take."""
 
 
 class FlightCondition(Pointwise):
@@ -111,6 +114,12 @@ class AerodynamicLoads(abc.ABC):
     that overrides it is refused when the class is created, because it could report a drag
     inconsistent with its own drag coefficient.
 
+    Two class attributes say what the model is, and both have defaults that keep a model
+    written before them valid: :attr:`ROLE` (``"complete"``, or ``"increment"`` for a drag
+    contribution meant for a buildup) and :attr:`REQUIRES_API` (the models API version it was
+    written against; ``(1, 0)`` when not stated). Class creation refuses a value outside what
+    each allows with :class:`TypeError`.
+
     Attributes
     ----------
     model_name : str
@@ -152,6 +161,35 @@ class AerodynamicLoads(abc.ABC):
     still answer, or refuse with :class:`LoadsError`.
     """
 
+    REQUIRES_API: ClassVar[tuple[int, int]] = (1, 0)
+    """The models API version the model was written against, ``(major, minor)``. Default ``(1, 0)``.
+
+    Discovery compares it with :data:`cdadt.models.API_VERSION`. A model is *compatible*, and
+    listed ``ok``, when its major version is not newer and, for the same major version, its
+    minor version is not newer either: a minor release only adds, so a model written for 1.0
+    runs on 1.1. A model written for a newer API (``(2, 0)`` on a cdadt providing 1.1, or
+    ``(1, 2)``) is listed ``incompatible`` with the reason ("written for models API 2.0; this
+    cdadt provides 1.1"), is never built, and commands naming it refuse it.
+
+    The class that does not state it is taken as written for 1.0, the API before this
+    attribute existed; that default is part of the 1.x API and changes only as the deprecation
+    policy allows (see "Stability" in *Writing a model*). Two non-negative integers, checked
+    when the class is created (:class:`TypeError` otherwise).
+    """
+
+    ROLE: ClassVar[str] = "complete"
+    """What the model's drag is: ``"complete"`` (the default) or ``"increment"``.
+
+    A *complete* model's drag is the aircraft's whole drag: CD0 plus everything the model
+    computes (induced drag, at least), and it can be flown alone or be the base of a drag
+    buildup (:func:`~cdadt.models.compose`). An *increment* is CD0 plus one contribution (wave
+    drag, lift-dependent profile drag) that is meant to be added to a complete model's:
+    ``vortex_lattice+korn_wave``. Commands that fly a mission refuse an increment alone or as a
+    buildup's base, and a complete model after the base, at once and with the fix; the
+    conformance suite checks either kind on its own, since each is a valid loads model.
+    One of :data:`MODEL_ROLES`, checked when the class is created (:class:`TypeError` otherwise).
+    """
+
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
         if "drag" in cls.__dict__:
@@ -159,6 +197,9 @@ class AerodynamicLoads(abc.ABC):
                 f"{cls.__qualname__} overrides AerodynamicLoads.drag; drag is CD*q*S from "
                 "coefficients() and may not be replaced"
             )
+        problem = role_problem(cls) or requires_api_problem(cls)
+        if problem:
+            raise TypeError(problem)
         if "OPTIONS" in cls.__dict__ and "options" not in cls.__dict__:
             cls.options = MappingProxyType(dict(cls.OPTIONS))
 
@@ -247,6 +288,27 @@ class AerodynamicLoads(abc.ABC):
     def drag(self, condition: FlightCondition, planform: Planform) -> np.ndarray:
         """Return the drag force in newtons: CD times dynamic pressure times reference area."""
         return self.coefficients(condition, planform).CD * condition.dynamic_pressure * planform.area
+
+
+def role_problem(cls: type) -> str | None:
+    """Say why ``cls.ROLE`` is not one of :data:`MODEL_ROLES`, if it is not."""
+    role = getattr(cls, "ROLE", None)
+    if not isinstance(role, str) or role not in MODEL_ROLES:
+        allowed = " or ".join(repr(name) for name in MODEL_ROLES)
+        return f"{cls.__qualname__}.ROLE must be {allowed}, got {role!r}"
+    return None
+
+
+def requires_api_problem(cls: type) -> str | None:
+    """Say why ``cls.REQUIRES_API`` is not a ``(major, minor)`` tuple of non-negative integers."""
+    declared = getattr(cls, "REQUIRES_API", None)
+    if not (
+        isinstance(declared, tuple)
+        and len(declared) == 2
+        and all(isinstance(part, int) and not isinstance(part, bool) and part >= 0 for part in declared)
+    ):
+        return f"{cls.__qualname__}.REQUIRES_API must be (major, minor), two non-negative integers, got {declared!r}"
+    return None
 
 
 def _coerce_option(model: str, name: str, value: Any, default: Any) -> Any:

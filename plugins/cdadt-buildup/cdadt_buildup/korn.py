@@ -76,6 +76,9 @@ class KornWaveLoads(AerodynamicLoads):
     """
 
     model_name: ClassVar[str] = "korn_wave"
+    REQUIRES_API: ClassVar[tuple[int, int]] = (1, 1)
+    ROLE: ClassVar[str] = "increment"
+    """CD0 plus one contribution: added to a complete model's drag, never flown alone."""
     DRAG_DEPENDS_ON: ClassVar[tuple[str, ...]] = ("CL", "CD0", "sweep", "mach")
     """Quarter-chord sweep enters through cos(sweep) alone: no aspect ratio, taper or area."""
     OPTIONS: ClassVar[Mapping[str, Any]] = {"technology_factor": 0.95, "thickness_to_chord": 0.12}

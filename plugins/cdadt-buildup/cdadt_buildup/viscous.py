@@ -48,6 +48,9 @@ class ViscousLiftLoads(AerodynamicLoads):
     """
 
     model_name: ClassVar[str] = "viscous_lift"
+    REQUIRES_API: ClassVar[tuple[int, int]] = (1, 1)
+    ROLE: ClassVar[str] = "increment"
+    """CD0 plus one contribution: added to a complete model's drag, never flown alone."""
     DRAG_DEPENDS_ON: ClassVar[tuple[str, ...]] = ("CL", "CD0")
     OPTIONS: ClassVar[Mapping[str, Any]] = {"factor": 0.38}
     ENVELOPE: ClassVar[Mapping[str, tuple[float, float]]] = {"CL": (0.0, 1.2)}

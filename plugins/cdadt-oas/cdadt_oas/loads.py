@@ -178,6 +178,7 @@ class OpenAeroStructLoads(AerodynamicLoads):
     """
 
     model_name: ClassVar[str] = "openaerostruct"
+    REQUIRES_API: ClassVar[tuple[int, int]] = (1, 1)
     DRAG_DEPENDS_ON: ClassVar[tuple[str, ...]] = ("CL", "CD0", "AR", "sweep", "taper", "mach")
     """Not ``e`` (the lattice computes its own) and not ``area`` (the coefficients are
     scale-invariant); ``mach`` only with Prandtl-Glauert or wave drag, set per configuration."""

@@ -221,6 +221,7 @@ class OpenAVLLoads(AerodynamicLoads):
     """
 
     model_name: ClassVar[str] = "vortex_lattice"
+    REQUIRES_API: ClassVar[tuple[int, int]] = (1, 1)
     DRAG_DEPENDS_ON: ClassVar[tuple[str, ...]] = ("CL", "CD0", "AR", "sweep", "taper", "mach")
     """Not ``e`` (the lattice computes its own) and not ``area``: the coefficients of an inviscid
     lattice do not change when the wing is scaled at fixed shape, so area reaches the drag force

@@ -45,6 +45,7 @@ class PolarLoads(AerodynamicLoads):
     """
 
     model_name: ClassVar[str] = "parabolic_polar"
+    REQUIRES_API: ClassVar[tuple[int, int]] = (1, 1)
     DRAG_DEPENDS_ON: ClassVar[tuple[str, ...]] = ("CL", "CD0", "e", "AR")
     """Sweep, taper and area are not in the equation, so no partials are declared for them."""
 
