@@ -37,6 +37,7 @@ from openmdao.utils.units import convert_units, is_compatible, valid_units
 
 from cdadt.adapter.analysis import BLOCK_FUEL, MTOW, OEW, TOFL, TOTAL_FUEL
 from cdadt.adapter.backoff import BackOffScipyDriver, Evaluation, FailedDesignError
+from cdadt.adapter.provenance_record import record_provenance
 from cdadt.adapter.study import Progress, Study, StudyResult, _profile, _scalar, envelope_warnings
 from cdadt.cases import AIRCRAFT_INPUTS, Band, Case, CaseError, OptimizeSettings
 from cdadt.cases.optimize import CONSTRAINTS, OBJECTIVES
@@ -289,6 +290,8 @@ class OptimizationStudy(Study):
         objective, constraints, and the total derivatives of each major iteration) to this file.
     iprint : int, optional
         As for :class:`Study`.
+    provenance : mapping, optional
+        Written into the record as metadata (see :mod:`cdadt.adapter.provenance_record`).
 
     Raises
     ------
@@ -304,11 +307,13 @@ class OptimizationStudy(Study):
         on_evaluation: Iteration | None = None,
         record: Any = None,
         iprint: int = -1,
+        provenance: Mapping[str, Any] | None = None,
     ) -> None:
         super().__init__(case, progress=progress, iprint=iprint)
         self.settings = check_optimize(self.case)
         self._on_evaluation = on_evaluation
         self._record = record
+        self._provenance = provenance
         self.driver: BackOffScipyDriver | None = None
 
     def configure(self, problem: om.Problem) -> None:
@@ -343,6 +348,7 @@ class OptimizationStudy(Study):
         if self._record is not None:
             driver.add_recorder(om.SqliteRecorder(str(self._record)))
             driver.recording_options["record_derivatives"] = True
+            record_provenance(problem, self._provenance)
         problem.driver = driver
         self.driver = driver
 

@@ -54,6 +54,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run ``cdadt`` with ``argv`` and return the exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.command_line = list(sys.argv[1:] if argv is None else argv)  # what a result's provenance names
     if not getattr(args, "func", None):
         parser.print_help(sys.stderr)
         return 2

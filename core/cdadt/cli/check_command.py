@@ -122,6 +122,10 @@ def run(args: argparse.Namespace) -> int:
     if not targets:
         print("cdadt: no loads models are installed, so there is nothing to check", file=sys.stderr)
         return 1
+    from cdadt.provenance import build_provenance
+
+    used = [(target.model, target.distribution) for target in targets]
+    provenance = build_provenance(models=used, command=getattr(args, "command_line", None))
     runnable = sum(target.load_error is None for target in targets)
     progress = _Progress(sys.stderr, runnable * len(selected), len(targets))
     try:
@@ -133,6 +137,7 @@ def run(args: argparse.Namespace) -> int:
         document = {
             "checks_run": sum(len(run.results) for run in runs),
             "models": [run.as_dict(args.strict) for run in runs],
+            "provenance": provenance,
         }
         print(json.dumps(document, indent=2))
         return 0 if passed else 1
@@ -174,6 +179,10 @@ def run(args: argparse.Namespace) -> int:
     total = sum(len(run.results) for run in runs)
     failed = sum(not run.report.passed(args.strict) for run in runs)
     print(f"\n{total} checks on {len(runs)} models; {failed} model(s) failed{' (strict)' if args.strict else ''}")
+    if passed and only is None:  # the whole suite, or the line would claim more than was checked
+        from cdadt.provenance import conformance_statement
+
+        print(f"a plugin's README may state: {conformance_statement(provenance)}{' (--strict)' if args.strict else ''}")
     return 0 if passed else 1
 
 

@@ -61,6 +61,9 @@ def run(args: argparse.Namespace) -> int:
     from cdadt.cases import load_case, optimize_case_path
 
     case = load_case(args.case or optimize_case_path(), model=args.model, settings=args.settings)
+    from cdadt.provenance import build_provenance
+
+    provenance = build_provenance(case, command=getattr(args, "command_line", None))
 
     def progress(line: str) -> None:
         print(f"cdadt: {line}", file=sys.stderr, flush=True)
@@ -77,7 +80,12 @@ def run(args: argparse.Namespace) -> int:
         from cdadt.adapter.optimize import OptimizationStudy
 
         study = OptimizationStudy(
-            case, progress=progress, on_evaluation=iteration, record=args.record, iprint=2 if args.verbose else -1
+            case,
+            progress=progress,
+            on_evaluation=iteration,
+            record=args.record,
+            iprint=2 if args.verbose else -1,
+            provenance=provenance,
         )
         prepare_engine_surrogate(progress)  # a first run trains it: one line instead of its optimizer's log
         result = study.optimize()
@@ -92,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
             progress(f"wrote {args.plot}")
 
     if args.json:
-        print(json.dumps(_json_safe(result.as_dict()), allow_nan=False))
+        print(json.dumps(_json_safe({**result.as_dict(), "provenance": provenance}), allow_nan=False))
     else:
         print(summary(result))
     if not result.baseline.converged:

@@ -66,6 +66,9 @@ def _run(args: argparse.Namespace, stdout: TextIO) -> int:
     from cdadt.cases import load_case
 
     case = load_case(args.case, model=args.model, settings=args.settings)
+    from cdadt.provenance import build_provenance
+
+    provenance = build_provenance(case, command=getattr(args, "command_line", None))
     plot_path = None
     if args.plot:
         # Refuse an unwritable path or an unknown format now, not after the whole mission.
@@ -91,7 +94,8 @@ def _run(args: argparse.Namespace, stdout: TextIO) -> int:
         progress(f"wrote {plot_profile(result, plot_path, title=case.title or None)}")
 
     if args.json:
-        print(json.dumps({**_json_safe(result.as_dict()), "error": None}, allow_nan=False), file=stdout)
+        document = {**_json_safe(result.as_dict()), "error": None, "provenance": provenance}
+        print(json.dumps(document, allow_nan=False), file=stdout)
     else:
         print(_summary(result), file=stdout)
     if not result.converged:
@@ -108,6 +112,9 @@ def _refusal(args: argparse.Namespace, exc: Exception) -> dict[str, Any]:
 
     document: dict[str, Any] = dict.fromkeys(StudyResult.SUMMARY_KEYS)
     document.update(model=args.model, converged=False, error=str(exc))
+    from cdadt.provenance import build_provenance
+
+    document["provenance"] = build_provenance(command=getattr(args, "command_line", None))
     return document
 
 
