@@ -9,7 +9,7 @@ import sys
 import pytest
 
 RESULTS = ["mtow_kg", "oew_kg", "block_fuel_kg", "total_fuel_kg", "tofl_m"]
-KEYS = ["model", *RESULTS, "converged", "wall_time_s", "message", "diagnosis", "error"]
+KEYS = ["model", *RESULTS, "converged", "wall_time_s", "message", "diagnosis", "error", "provenance"]
 
 
 def cdadt(*args, cwd=None):
@@ -32,6 +32,10 @@ def test_run_json_flies_the_b738_and_plots(tmp_path):
     assert result["block_fuel_kg"] == pytest.approx(15976.637, abs=0.01)
     assert result["total_fuel_kg"] == pytest.approx(18596.900, abs=0.01)
     assert result["tofl_m"] == pytest.approx(1599.545, abs=0.01)
+    provenance = result["provenance"]
+    assert provenance["model"]["name"] == "parabolic_polar" and provenance["case_hash"].startswith("sha256:")
+    assert provenance["plugins"][0]["distribution"] == "cdadt-polar" and provenance["packages"]["openmdao"]
+    assert provenance["command"] == f"cdadt run --json --plot {figure}"
     assert "stage 3/3 (full mission) converged" in completed.stderr
     assert figure.stat().st_size > 10_000
     assert not (tmp_path / "reports").exists()
@@ -71,6 +75,7 @@ def test_bad_case_fails_before_running(tmp_path, args, message):
     [
         (["--set", "overrides.ac|geom|wing|AR=-1"], "overrides.ac|geom|wing|AR must be positive, got -1.0"),
         (["--model", "nope"], "no installed loads model is named 'nope'"),
+        (["--model", "korn_wave"], "korn_wave is an increment"),
         (["absent.toml"], "case file 'absent.toml' does not exist"),
         (["--plot", "profile.xyz"], "unknown figure format 'xyz'"),
     ],
@@ -82,6 +87,7 @@ def test_refused_case_under_json_prints_one_document_with_the_error(tmp_path, ar
     assert list(document) == KEYS
     assert message in document["error"] and document["converged"] is False
     assert all(document[key] is None for key in RESULTS)
+    assert document["provenance"]["cdadt"] and document["provenance"]["command"].startswith("cdadt run --json")
     assert message in completed.stderr and "stage 1/3" not in completed.stderr
 
 

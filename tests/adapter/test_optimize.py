@@ -25,6 +25,7 @@ from cdadt.adapter.analysis import BLOCK_FUEL, TOFL
 from cdadt.adapter.optimize import OptimizationStudy
 from cdadt.cases import load_case, optimize_case_path
 from cdadt.models import LoadsError
+from cdadt.provenance import build_provenance
 from cdadt_polar import PolarLoads
 
 pytestmark = pytest.mark.slow
@@ -46,7 +47,9 @@ def record(tmp_path_factory):
 @pytest.fixture(scope="module")
 def polar(record):
     evaluations = []
-    study = OptimizationStudy(wing_case(), on_evaluation=evaluations.append, record=record)
+    case = wing_case()
+    provenance = build_provenance(case, command=["optimize", "--record", str(record)])
+    study = OptimizationStudy(case, on_evaluation=evaluations.append, record=record, provenance=provenance)
     result = study.optimize()
     return study, result, evaluations
 
@@ -155,6 +158,8 @@ def test_record_holds_every_iterate_readable_with_case_reader(polar, record):
     assert final.get_design_vars(scaled=False)["ac|geom|wing|AR"] == pytest.approx(12.0)
     assert final.get_objectives(scaled=False)[BLOCK_FUEL] == pytest.approx(result.objective_final)
     assert "wing_span.span" in final.get_constraints()
+    provenance = reader.list_model_options(out_stream=None)["root"]["provenance"]
+    assert provenance["command"] == f"cdadt optimize --record {record}" and provenance["case_hash"].startswith("sha")
 
 
 def test_plot_draws_history_and_planforms(polar, tmp_path):

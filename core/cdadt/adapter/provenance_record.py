@@ -12,13 +12,16 @@ back anywhere, with OpenMDAO alone::
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import openmdao.api as om
 
-__all__ = ["record_provenance", "recorded_provenance"]
+from cdadt.cases import Case, CaseError
+from cdadt.provenance import build_provenance, provenance_differences
+
+__all__ = ["record_provenance", "recorded_provenance", "resume_provenance"]
 
 OPTION = "provenance"
 """The root model's option holding the provenance of the run that wrote the record."""
@@ -57,3 +60,54 @@ def recorded_provenance(path: str | Path) -> tuple[bool, dict[str, Any] | None]:
         return False, None
     provenance = options.get("root", {}).get(OPTION)
     return has_cases, dict(provenance) if isinstance(provenance, Mapping) else None
+
+
+def resume_provenance(
+    record: Path,
+    case: Case,
+    segments: Sequence[Path],
+    *,
+    command: Sequence[str] | None = None,
+    force: bool = False,
+    say: Callable[[str], None] | None = None,
+) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """Return the provenance of a run resuming ``record``, and the provenance of each earlier segment.
+
+    Parameters
+    ----------
+    record : Path
+        The record being resumed (for messages).
+    case : Case
+        The case the resumed run flies.
+    segments : sequence of Path
+        The record's earlier run segments; one cut short before its first point is left out.
+    command : sequence of str, optional
+        The command line, for the provenance.
+    force : bool
+        Go on (saying so through ``say``) when a segment's provenance differs.
+    say : callable, optional
+        Called with the line saying what a forced resume went on despite.
+
+    Raises
+    ------
+    CaseError
+        When a segment was flown with a provenance that differs from this run's in what changes
+        numbers (:data:`cdadt.provenance.NUMERIC_KEYS`), naming each difference, unless ``force``.
+    """
+    provenance = build_provenance(case, command=command)
+    history, changes = [], []
+    for path in segments:
+        has_cases, recorded = recorded_provenance(path)
+        if not has_cases:
+            continue  # cut short before its first point: nothing of it is in the record
+        history.append(recorded or {})
+        changes += [f"{change} ({Path(path).name})" for change in provenance_differences(recorded, provenance)]
+    if changes and not force:
+        raise CaseError(
+            f"--resume {record}: its points were flown with a different provenance, so this run's numbers would "
+            f"not be comparable with them: {'; '.join(changes)}. Resume with what it was flown with, or add "
+            "--force to go on (the record then holds both provenances)"
+        )
+    if changes and say is not None:
+        say(f"--force: resuming although {'; '.join(changes)}")
+    return provenance, history

@@ -15,6 +15,12 @@ The record. For ``--record sweep.db`` the run writes
 - ``sweep.db``: when the segment ends, every recorded point in design order, one ordinary
   ``SqliteRecorder`` database that ``om.CaseReader`` opens.
 
+Every database holds the provenance of the run that wrote it (:mod:`cdadt.provenance`) as
+root-model metadata, and ``sweep.db`` that of every segment as well
+(:mod:`cdadt.adapter.provenance_record`). A resume whose provenance differs from a segment's in
+what changes numbers (versions, the resolved case, the model) is refused, naming the difference,
+unless forced.
+
 Each recorded case holds the design variables (``point``, the index in the design, and every
 swept input in its band's units), the summary quantities of ``cdadt run``, the span, the
 ``converged`` flag, the ``message`` (why a point failed) and its ``diagnosis`` (what kind of
@@ -44,7 +50,8 @@ import openmdao.api as om
 from openmdao.drivers.doe_generators import DOEGenerator
 from openmdao.utils.units import convert_units
 
-from cdadt.adapter.study import Study, check_units
+from cdadt.adapter.provenance_record import record_provenance, resume_provenance
+from cdadt.adapter.study import Study, check_units, resolve_model
 from cdadt.cases import Case, CaseError, parse_case
 from cdadt.cases.sweep import RESULTS, SweepBand, SweepLimits, SweepSettings
 
@@ -201,6 +208,8 @@ class SweepOutcome:
     ranks: int
     wall_time_s: float
     segment_files: tuple[Path, ...] = field(default=())
+    provenance: Mapping[str, Any] | None = None
+    """What this segment was flown with (:func:`cdadt.provenance.build_provenance`)."""
 
     @property
     def complete(self) -> bool:
@@ -345,8 +354,10 @@ def _problem(
     record: Path,
     comm,
     on_recorded: Callable[[], None] | None = None,
+    provenance: tuple[Mapping[str, Any] | None, Sequence[Mapping[str, Any]]] = (None, ()),
 ) -> om.Problem:
     problem = om.Problem(comm=comm, reports=False)
+    record_provenance(problem, *provenance)
     design = problem.model.add_subsystem("design", om.IndepVarComp(), promotes=["*"])
     design.add_output(POINT, 0.0)
     problem.model.add_design_var(POINT)
@@ -411,6 +422,8 @@ def run_sweep(
     *,
     comm: Any = None,
     progress: Progress | None = None,
+    command: Sequence[str] | None = None,
+    force: bool = False,
 ) -> SweepOutcome | None:
     """Fly the points of a sweep not yet in its record; return the outcome on rank 0 (``None`` elsewhere).
 
@@ -424,11 +437,17 @@ def run_sweep(
         ``MPI.COMM_WORLD`` under MPI (every rank calls this); ``None`` for a serial run.
     progress : callable, optional
         Called with one line per finished point (done / total, time left) and per step.
+    command : sequence of str, optional
+        The command line the provenance names (default: this process's).
+    force : bool
+        Resume even when the record's provenance differs from this run's in what changes numbers;
+        the record then holds both.
 
     Raises
     ------
     CaseError
-        A new sweep over an existing record, or a resume without one.
+        A new sweep over an existing record, a resume without one or whose provenance differs
+        (unless ``force``), or a model no mission can fly, before any point is flown.
     """
     say = progress or (lambda line: None)
     rank, size = (0, 1) if comm is None else (comm.rank, comm.size)
@@ -436,14 +455,14 @@ def run_sweep(
     shared = None
     if rank == 0:
         try:
-            shared = _prepare(Path(record), plan)
+            shared = _prepare(Path(record), plan, command, force, say)
         except CaseError as exc:
             shared = exc
     if comm is not None:
         shared = comm.bcast(shared, root=0)
     if isinstance(shared, CaseError):
         raise shared
-    plan, done, segment = shared
+    plan, done, segment, provenance, history = shared
     record = Path(record)
     pending = [index for index in range(len(plan.points)) if index not in done]
     mine = pending[rank::size]
@@ -460,7 +479,9 @@ def run_sweep(
 
     if mine:
         segment_file = parts_directory(record) / f"segment-{segment}.rank-{rank}.db"
-        problem = _problem(bands, evaluate, _PendingPoints(plan.points, mine), segment_file, self_comm, clock.tick)
+        problem = _problem(
+            bands, evaluate, _PendingPoints(plan.points, mine), segment_file, self_comm, clock.tick, (provenance, ())
+        )
         try:
             problem.run_driver()
         finally:
@@ -471,7 +492,7 @@ def run_sweep(
         return None
     segments = segment_files(record)
     results = read_points(segments, bands)
-    _write_record(record, plan, results)
+    _write_record(record, plan, results, (provenance, [*history, provenance]))
     say(f"wrote {record} ({len(results)} of {len(plan.points)} points)")
     return SweepOutcome(
         plan=plan,
@@ -481,11 +502,14 @@ def run_sweep(
         ranks=size,
         wall_time_s=time.perf_counter() - start,
         segment_files=tuple(segments),
+        provenance=provenance,
     )
 
 
-def _prepare(record: Path, plan: SweepPlan | None) -> tuple[SweepPlan, set[int], int]:
-    """On rank 0: write or read the plan, find the recorded points and the next segment number."""
+def _prepare(
+    record: Path, plan: SweepPlan | None, command: Sequence[str] | None, force: bool, say: Progress
+) -> tuple[SweepPlan, set[int], int, dict[str, Any], list[dict[str, Any]]]:
+    """On rank 0: write or read the plan, find the recorded points, the next segment and the provenances."""
     parts = parts_directory(record)
     plan_file = parts / _PLAN
     if plan is None:
@@ -499,15 +523,22 @@ def _prepare(record: Path, plan: SweepPlan | None) -> tuple[SweepPlan, set[int],
             raise CaseError(
                 f"{record} already has a sweep: finish it with --resume {record}, or remove {record} and {parts}"
             )
+        resolve_model(plan.case().model, plan.source)  # a model no mission can fly: refused before the record
         parts.mkdir(parents=True)
         plan.save(plan_file)
     segments = segment_files(record)
     done = set(read_points(segments, plan.settings.bands))
     segment = 1 + max((_segment_order(path)[0] for path in segments), default=-1)
-    return plan, done, segment
+    provenance, history = resume_provenance(record, plan.case(), segments, command=command, force=force, say=say)
+    return plan, done, segment, provenance, history
 
 
-def _write_record(record: Path, plan: SweepPlan, results: Mapping[int, PointResult]) -> None:
+def _write_record(
+    record: Path,
+    plan: SweepPlan,
+    results: Mapping[int, PointResult],
+    provenance: tuple[Mapping[str, Any] | None, Sequence[Mapping[str, Any]]] = (None, ()),
+) -> None:
     """Write every recorded point, in design order, to one database (replacing it atomically)."""
     temporary = record.with_name(record.name + ".writing")
 
@@ -515,7 +546,8 @@ def _write_record(record: Path, plan: SweepPlan, results: Mapping[int, PointResu
         return results[point]
 
     bands = plan.settings.bands
-    problem = _problem(bands, replay, _PendingPoints(plan.points, sorted(results)), temporary, _comm_self())
+    points = _PendingPoints(plan.points, sorted(results))
+    problem = _problem(bands, replay, points, temporary, _comm_self(), provenance=provenance)
     try:
         problem.run_driver()
     finally:

@@ -56,6 +56,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--resume", metavar="FILE", help="finish the sweep recorded in FILE: fly only its missing points"
     )
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="with --resume: go on although the record was flown with other versions, case or model "
+        "(the record then holds both provenances)",
+    )
     parser.add_argument("--csv", metavar="FILE", help="also write every point as a row of FILE")
     parser.add_argument("--plot", metavar="FILE", help="draw the result over the first two swept inputs to FILE")
     parser.add_argument("--result", metavar="NAME", help="what --plot shows (default: the case's, block_fuel_kg)")
@@ -82,6 +88,10 @@ def run(args: argparse.Namespace) -> int:
         relaunched = _relaunch(args.jobs)
         if relaunched is not None:
             return relaunched
+    if args.force and not args.resume:
+        from cdadt.cases import CaseError
+
+        raise CaseError("--force goes with --resume: it lets a resume go on across a changed provenance")
     if args.resume:
         given = [flag for flag, value in _design_options(args) if value]
         if given:
@@ -102,7 +112,8 @@ def run(args: argparse.Namespace) -> int:
                 "(mpirun -n N cdadt sweep ..., or --jobs N, spreads them; needs cdadt[mpi])"
             )
         try:
-            outcome = run_sweep(record, plan, comm=comm, progress=say)
+            command = getattr(args, "command_line", None)
+            outcome = run_sweep(record, plan, comm=comm, progress=say, command=command, force=args.force)
             if outcome is not None:
                 _outputs(args, outcome)
         except BaseException as exc:
@@ -207,6 +218,7 @@ def _report(args: argparse.Namespace, outcome: SweepOutcome) -> None:
             "limits": {"tofl_m": settings.limits.tofl_m, "span_m": settings.limits.span_m},
             "wall_time_s": outcome.wall_time_s,
             "results": [result.as_dict(settings.limits) for result in results],
+            "provenance": outcome.provenance,
         }
         print(json.dumps(document, allow_nan=False), flush=True)
     else:
