@@ -16,6 +16,7 @@ from cdadt import __version__
 from cdadt._interrupts import Terminated, exit_status, stop_on_signals
 from cdadt.cli import (
     check_command,
+    doctor_command,
     models_command,
     new_model_command,
     optimize_command,
@@ -32,6 +33,7 @@ SUBCOMMANDS = (
     polar_command,
     optimize_command,
     sweep_command,
+    doctor_command,
 )
 """Each module provides ``add_parser(subparsers)`` and sets ``func(args) -> int`` on its parser."""
 
