@@ -269,7 +269,8 @@ def check_mpi(timeout: float = MPI_TIMEOUT_S) -> Finding:
             "check the MPI installation (pip install --force-reinstall mpich mpi4py), or sweep without --jobs",
         )
     seconds = time.perf_counter() - start
-    ranks = sorted(line.strip() for line in answer.stdout.splitlines() if line.startswith("rank "))
+    # mpiexec forwards both ranks' lines through one stream, and may join them: match, don't split.
+    ranks = sorted(f"rank {rank} of {size}" for rank, size in re.findall(r"rank (\d+) of (\d+)", answer.stdout))
     if answer.returncode != 0 or ranks != ["rank 0 of 2", "rank 1 of 2"]:
         tail = " | ".join(line.strip() for line in (answer.stderr or answer.stdout).splitlines()[-3:] if line.strip())
         return Finding(
