@@ -7,6 +7,8 @@ import os
 import subprocess
 import sys
 
+from cdadt import __version__
+
 THIRD_PARTY = """
 import os
 import signal
@@ -67,7 +69,12 @@ def test_check_parabolic_polar_json_passes_with_the_documented_shape():
     completed = cdadt("parabolic_polar", "--json")
     assert completed.returncode == 0, completed.stdout + completed.stderr
     document = json.loads(completed.stdout)
-    assert set(document) == {"checks_run", "models"}
+    assert set(document) == {"checks_run", "models", "provenance"}
+    # What a plugin's README may state: the cdadt and models API the suite passed on.
+    assert document["provenance"]["cdadt"] and document["provenance"]["models_api"] == "1.1"
+    (plugin,) = document["provenance"]["plugins"]
+    assert (plugin["distribution"], plugin["models"]) == ("cdadt-polar", ["parabolic_polar"])
+    assert completed.stderr.count("passes cdadt check") == 0  # the line is the table's, never beside JSON
     (model,) = document["models"]
     assert set(model) == {"model", "distribution", "passed", "checks"}
     assert (model["model"], model["distribution"], model["passed"]) == ("parabolic_polar", "cdadt-polar", True)
@@ -120,6 +127,9 @@ def test_warnings_fail_only_with_strict_and_the_summary_is_a_table(make_distribu
         "model", "distribution", "passed", "failed", "warning", "skipped", "error", "seconds", "verdict"
     ]  # fmt: skip
     assert "[1/1] sweep_claimed: passed" in relaxed.stderr  # progress lines when stderr is not a terminal
+    assert relaxed.stdout.rstrip().endswith(
+        f"a plugin's README may state: passes cdadt check (cdadt {__version__}, models API 1.1)"
+    )
     strict = cdadt("sweep_claimed", "--strict", "--json", path=path)
     assert strict.returncode == 1
     assert json.loads(strict.stdout)["models"][0]["passed"] is False
@@ -130,6 +140,8 @@ def test_an_unknown_model_is_a_failed_model():
     assert completed.returncode == 1
     (entry,) = json.loads(completed.stdout)["models"]
     assert "no installed loads model is named 'no_such_model'" in entry["checks"][0]["message"]
+    (misspelled,) = json.loads(cdadt("parabolic_polr", "--json").stdout)["models"]
+    assert "'parabolic_polr'; did you mean parabolic_polar? installed:" in misspelled["checks"][0]["message"]
 
 
 def test_list_names_every_check_with_one_line():
