@@ -228,6 +228,10 @@ def fly_reference():
     """OpenConcept's own B738_sizing example, at NUM_NODES, its solver output swallowed."""
     from openconcept.examples.B738_sizing import run_738_sizing_analysis
 
+    from cdadt.adapter.engine_surrogate import install_engine_deck
+
+    install_engine_deck()  # OpenConcept flies cdadt's shipped CFM56 deck too: the same engine
+
     with contextlib.redirect_stdout(io.StringIO()):
         return run_738_sizing_analysis(num_nodes=NUM_NODES)
 
@@ -1127,7 +1131,7 @@ def section_optimize(context: Context) -> None:
     rows.append(("wall time (s)", "", "", *(f"{r.wall_time_s:.1f}" for r in results.values())))
     write_csv(context.path("optimize.csv"), ("Quantity", "Band or limit", "Start", *OPTIMIZED_MODELS), rows)
 
-    figure, (ax,) = new_figure(1, width=9.0, height=5.0)
+    figure, (ax,) = new_figure(1, width=9.0, height=4.4)
     styles = (
         {"color": "0.45", "linestyle": "--"},
         {"color": "tab:blue"},
@@ -1137,7 +1141,7 @@ def section_optimize(context: Context) -> None:
     wings = [("start (B738)", first.planforms["initial"])]
     wings += [(f"{name} optimum", r.planforms["final"]) for name, r in results.items()]
     span = first.constraints.get("span")
-    plot_planforms(ax, wings, span_limit=span.upper if span else None, styles=styles)
+    plot_planforms(ax, wings, span_limit=span.upper if span else None, styles=styles, legend_columns=3)
     ax.set_title("b738_wing: the start and the optima, top view to scale", fontsize="medium")
     figure.savefig(context.path("optimize.png"), dpi=120)
 

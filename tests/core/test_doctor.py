@@ -108,7 +108,7 @@ def test_the_engine_deck_untrained_is_a_note_and_unreadable_a_problem(monkeypatc
     from cdadt.adapter import engine_surrogate
 
     monkeypatch.setattr(engine_surrogate, "engine_surrogate_trained", lambda: False)
-    assert check_engine_deck().status == "note" and "about 45 s" in check_engine_deck().detail
+    assert check_engine_deck().status == "note" and "the first mission installs" in check_engine_deck().detail
 
     def unreadable():
         raise OSError("cache directory vanished")

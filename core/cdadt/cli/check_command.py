@@ -178,7 +178,9 @@ def run(args: argparse.Namespace) -> int:
         )
     total = sum(len(run.results) for run in runs)
     failed = sum(not run.report.passed(args.strict) for run in runs)
-    print(f"\n{total} checks on {len(runs)} models; {failed} model(s) failed{' (strict)' if args.strict else ''}")
+    models = "1 model" if len(runs) == 1 else f"{len(runs)} models"
+    failures = "1 model failed" if failed == 1 else f"{failed} models failed"
+    print(f"\n{total} checks on {models}; {failures}{' (strict)' if args.strict else ''}")
     if passed and only is None:  # the whole suite, or the line would claim more than was checked
         from cdadt.provenance import conformance_statement
 

@@ -9,8 +9,9 @@ The checks, each ``ok``, a ``note`` (worth knowing, nothing to fix) or a ``probl
   plugin is a problem);
 - **MPI**: ``mpiexec`` found, mpi4py importable, and a 2-rank hello answering within
   :data:`MPI_TIMEOUT_S` (MPI not installed at all is a note: sweeps then run serially);
-- **engine deck**: whether OpenConcept's CFM56 surrogate is trained here, or the first mission
-  will train it (about 45 s);
+- **engine deck**: whether OpenConcept's CFM56 surrogate is in its cache here, or the first
+  mission will put it there (cdadt's shipped deck; OpenConcept trains its own, about 45 s, only
+  when its engine data are not those the deck was trained on);
 - **temporary directory**: writable, and no dangling ``optvl.libs`` link there (left by a
   ``vortex_lattice`` process that was killed; optvl fails while it exists).
 
@@ -302,12 +303,14 @@ def check_engine_deck() -> Finding:
             "pip install --force-reinstall openconcept",
         )
     if trained:
-        return Finding("engine deck", "CFM56 surrogate", "ok", "trained: missions start without training it")
+        found = "in OpenConcept's cache: missions start without training"
+        return Finding("engine deck", "CFM56 surrogate", "ok", found)
     return Finding(
         "engine deck",
         "CFM56 surrogate",
         "note",
-        "not trained yet: the first mission trains it (about 45 s, once per environment)",
+        "not in OpenConcept's cache yet: the first mission installs cdadt's shipped deck there (only if "
+        "OpenConcept's engine data changed does it train its own, about 45 s)",
     )
 
 
