@@ -16,6 +16,7 @@ from cdadt import __version__
 from cdadt._interrupts import Terminated, exit_status, stop_on_signals
 from cdadt.cli import (
     check_command,
+    doctor_command,
     models_command,
     new_model_command,
     optimize_command,
@@ -32,6 +33,7 @@ SUBCOMMANDS = (
     polar_command,
     optimize_command,
     sweep_command,
+    doctor_command,
 )
 """Each module provides ``add_parser(subparsers)`` and sets ``func(args) -> int`` on its parser."""
 
@@ -54,6 +56,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run ``cdadt`` with ``argv`` and return the exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.command_line = list(sys.argv[1:] if argv is None else argv)  # what a result's provenance names
     if not getattr(args, "func", None):
         parser.print_help(sys.stderr)
         return 2

@@ -50,6 +50,7 @@ from cdadt.adapter.drivers.optimize_result import (
     critical_value,
     kkt_residual,
 )
+from cdadt.adapter.drivers.provenance_record import record_provenance
 from cdadt.adapter.openmdao_internals import TOP_LEVEL_SOLVER_NOTE
 from cdadt.adapter.solve.result import StudyResult
 from cdadt.adapter.solve.study import Progress, Study
@@ -93,6 +94,8 @@ class OptimizationStudy:
         objective, constraints, and the total derivatives of each major iteration) to this file.
     iprint : int, optional
         As for :class:`~cdadt.adapter.solve.study.Study`.
+    provenance : mapping, optional
+        Written into the record as metadata (see :mod:`cdadt.adapter.drivers.provenance_record`).
 
     Raises
     ------
@@ -118,11 +121,13 @@ class OptimizationStudy:
         on_evaluation: Iteration | None = None,
         record: Any = None,
         iprint: int = -1,
+        provenance: Mapping[str, Any] | None = None,
     ) -> None:
         self.study = Study(case, model=model, configure=self._configure, progress=progress, iprint=iprint)
         self.settings = check_optimize(self.study.case)
         self._on_evaluation = on_evaluation
         self._record = record
+        self._provenance = provenance
         self.driver: BackOffScipyDriver | None = None
 
     @property
@@ -156,6 +161,7 @@ class OptimizationStudy:
         if self._record is not None:
             driver.add_recorder(om.SqliteRecorder(str(self._record)))
             driver.recording_options["record_derivatives"] = True
+            record_provenance(problem, self._provenance)
         problem.driver = driver
         self.driver = driver
 

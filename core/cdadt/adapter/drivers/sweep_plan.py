@@ -169,6 +169,8 @@ class SweepOutcome:
     ranks: int
     wall_time_s: float
     segment_files: tuple[Path, ...] = field(default=())
+    provenance: Mapping[str, Any] | None = None
+    """What this segment was flown with (:func:`cdadt.provenance.build_provenance`)."""
 
     @property
     def complete(self) -> bool:

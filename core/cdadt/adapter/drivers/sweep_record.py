@@ -20,6 +20,7 @@ from typing import Any
 import openmdao.api as om
 from openmdao.drivers.doe_generators import DOEGenerator
 
+from cdadt.adapter.drivers.provenance_record import record_provenance
 from cdadt.adapter.drivers.sweep_plan import PointResult, SweepPlan
 from cdadt.cases.sweep import RESULTS, SweepBand
 from cdadt.schema import RESULTS as SCHEMA_RESULTS
@@ -127,13 +128,17 @@ def doe_problem(
     record: Path,
     comm,
     on_recorded: Callable[[], None] | None = None,
+    provenance: tuple[Mapping[str, Any] | None, Sequence[Mapping[str, Any]]] = (None, ()),
 ) -> om.Problem:
     """Return the set-up ``DOEDriver`` problem that evaluates ``generator``'s points into ``record``.
 
     ``evaluate(point, inputs) -> PointResult`` flies (or replays) one point; ``on_recorded`` is
-    called once each point is committed to the database.
+    called once each point is committed to the database. ``provenance`` (this run's and the
+    history of earlier ones) is recorded as root-model metadata
+    (:mod:`~cdadt.adapter.drivers.provenance_record`).
     """
     problem = om.Problem(comm=comm, reports=False)
+    record_provenance(problem, *provenance)
     design = problem.model.add_subsystem("design", om.IndepVarComp(), promotes=["*"])
     design.add_output(POINT, 0.0)
     problem.model.add_design_var(POINT)
@@ -192,7 +197,12 @@ def segment_files(record: Path) -> list[Path]:
     return sorted(parts.glob("segment-*.rank-*.db"), key=segment_order) if parts.is_dir() else []
 
 
-def write_record(record: Path, plan: SweepPlan, results: Mapping[int, PointResult]) -> None:
+def write_record(
+    record: Path,
+    plan: SweepPlan,
+    results: Mapping[int, PointResult],
+    provenance: tuple[Mapping[str, Any] | None, Sequence[Mapping[str, Any]]] = (None, ()),
+) -> None:
     """Write every recorded point, in design order, to one database (replacing it atomically)."""
     temporary = record.with_name(record.name + ".writing")
 
@@ -200,7 +210,8 @@ def write_record(record: Path, plan: SweepPlan, results: Mapping[int, PointResul
         return results[point]
 
     bands = plan.settings.bands
-    problem = doe_problem(bands, replay, PendingPoints(plan.points, sorted(results)), temporary, comm_self())
+    points = PendingPoints(plan.points, sorted(results))
+    problem = doe_problem(bands, replay, points, temporary, comm_self(), provenance=provenance)
     try:
         problem.run_driver()
     finally:
