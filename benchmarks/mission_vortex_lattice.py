@@ -45,8 +45,9 @@ from openconcept.examples.B738_sizing import run_738_sizing_analysis
 from openconcept.mission import FullMissionWithReserve
 
 from cdadt.adapter import JetTransportAircraft, SizingMissionAnalysis, Study
-from cdadt.adapter.analysis import BLOCK_FUEL, MTOW, convergence_stages, set_stage, set_takeoff_guesses
-from cdadt.adapter.engine_surrogate import install_engine_deck
+from cdadt.adapter.mission.analysis import BLOCK_FUEL, MTOW
+from cdadt.adapter.mission.engine_surrogate import install_engine_deck
+from cdadt.adapter.solve.stages import convergence_stages, set_stage, set_takeoff_guesses
 from cdadt.cases import load_case
 
 # The mesh of OpenConcept's B738_VLM_drag example (also VLMDragPolar's defaults).

@@ -13,12 +13,16 @@ a mission flies a *complete* model, alone or as the base of a buildup followed b
 anything else is refused with the name to use instead. A name that is not installed is answered
 with the installed names closest to it.
 
-Nothing is cached between calls: the caller decides how often to look.
+The installed entry points are read once per process, the first time a model is looked up
+(every study and every sweep point looks one up); :func:`refresh_installed_models` forgets
+them, for a test that installs a distribution or a long-lived process that outlives an install.
+A broken plugin stays reported: it is a record like any other, read once.
 """
 
 from __future__ import annotations
 
 import difflib
+import functools
 from collections import defaultdict
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, replace
@@ -29,7 +33,8 @@ import pluggy
 
 from cdadt import hookspecs
 from cdadt.models import API_VERSION
-from cdadt.models.composite import SEPARATOR, compose
+from cdadt.models.buildup import compose
+from cdadt.models.composite import SEPARATOR
 from cdadt.models.contract import class_problem, contract_problems, requires_api_problem
 from cdadt.models.loads import AerodynamicLoads
 
@@ -41,6 +46,7 @@ __all__ = [
     "distribution_license",
     "get_model",
     "installed_models",
+    "refresh_installed_models",
     "unknown_model_message",
 ]
 
@@ -110,17 +116,38 @@ def installed_models(entry_points: Iterable[metadata.EntryPoint] | None = None) 
     Parameters
     ----------
     entry_points : iterable of importlib.metadata.EntryPoint, optional
-        Where to look. Default: the installed entry points of the group ``cdadt``.
+        Where to look. Default: the installed entry points of the group ``cdadt``, as read
+        once per process (see :func:`refresh_installed_models`).
 
     Returns
     -------
     list of InstalledModel
         Sorted by model name; a plugin that failed to load has ``model_name=None``.
     """
+    if entry_points is None:
+        return list(_installed_in_this_process())
+    return _discover(entry_points)
+
+
+def refresh_installed_models() -> None:
+    """Forget the installed models read so far; the next lookup reads the entry points again.
+
+    Needed only where the installed distributions change while a process runs: a test that
+    puts a distribution on ``sys.path``, a notebook or service that outlives a ``pip install``.
+    """
+    _installed_in_this_process.cache_clear()
+
+
+@functools.cache
+def _installed_in_this_process() -> tuple[InstalledModel, ...]:
+    return tuple(_discover(_group_entry_points()))
+
+
+def _discover(entry_points: Iterable[metadata.EntryPoint]) -> list[InstalledModel]:
     manager = pluggy.PluginManager(hookspecs.PROJECT)
     manager.add_hookspecs(hookspecs)
     records: list[InstalledModel] = []
-    for entry_point in _unique(entry_points if entry_points is not None else _group_entry_points()):
+    for entry_point in _unique(entry_points):
         records.extend(_load(manager, entry_point))
     records = _flag_duplicate_names(records)
     return sorted(records, key=lambda r: (r.model_name or "", r.distribution, r.entry_point))

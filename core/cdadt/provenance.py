@@ -3,7 +3,7 @@
 Every ``--json`` document of ``cdadt run``, ``optimize``, ``sweep`` and ``check`` carries a
 ``provenance`` object, and the OpenMDAO records they write hold the same object as metadata (an
 option of the root model, read with ``om.CaseReader(path).list_model_options()``; see
-:mod:`cdadt.adapter.provenance_record`). Its keys:
+:mod:`cdadt.adapter.drivers.provenance_record`). Its keys:
 
 ``cdadt``
     This distribution's version.

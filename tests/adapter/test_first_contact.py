@@ -10,8 +10,8 @@ import sys
 import numpy as np
 import pytest
 
-from cdadt.adapter import engine_surrogate
-from cdadt.adapter.engine_surrogate import (
+from cdadt.adapter.mission import engine_surrogate
+from cdadt.adapter.mission.engine_surrogate import (
     DECK_PATH,
     cache_directory,
     engine_surrogate_trained,

@@ -11,9 +11,10 @@ import json
 import openmdao.api as om
 import pytest
 
-from cdadt.adapter import sweep as sweep_module
-from cdadt.adapter.provenance_record import recorded_provenance
-from cdadt.adapter.sweep import PointResult, SweepPlan, parts_directory, run_sweep, segment_files
+from cdadt.adapter.drivers import sweep as sweep_module
+from cdadt.adapter.drivers.provenance_record import recorded_provenance
+from cdadt.adapter.drivers.sweep import PointResult, SweepPlan, run_sweep, segment_files
+from cdadt.adapter.drivers.sweep_record import parts_directory
 from cdadt.cases import CaseError, load_case, read_case_table
 from cdadt.cases.sweep import RESULTS, parse_sweep
 from cdadt.provenance import NUMERIC_KEYS, build_provenance, case_hash, provenance_differences

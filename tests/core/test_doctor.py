@@ -105,7 +105,7 @@ def test_mpi_half_installed_or_silent_is_a_problem(monkeypatch):
 
 
 def test_the_engine_deck_untrained_is_a_note_and_unreadable_a_problem(monkeypatch):
-    from cdadt.adapter import engine_surrogate
+    from cdadt.adapter.mission import engine_surrogate
 
     monkeypatch.setattr(engine_surrogate, "engine_surrogate_trained", lambda: False)
     assert check_engine_deck().status == "note" and "the first mission installs" in check_engine_deck().detail

@@ -291,7 +291,7 @@ def check_mpi(timeout: float = MPI_TIMEOUT_S) -> Finding:
 def check_engine_deck() -> Finding:
     """Return whether OpenConcept's CFM56 surrogate is trained here, or the first mission will train it."""
     try:
-        from cdadt.adapter.engine_surrogate import engine_surrogate_trained
+        from cdadt.adapter.mission.engine_surrogate import engine_surrogate_trained
 
         trained = engine_surrogate_trained()
     except Exception as exc:  # a broken OpenConcept install: say so rather than fail the doctor

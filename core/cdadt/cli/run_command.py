@@ -53,7 +53,8 @@ def run(args: argparse.Namespace) -> int:
     # OpenMDAO and OpenConcept print to stdout (solver iterations, surrogate training notes,
     # even on import): everything but the result goes to stderr.
     stdout = sys.stdout
-    with contextlib.redirect_stdout(sys.stderr):
+    # Both for this command only: what it changes about output and warnings ends with it.
+    with contextlib.redirect_stdout(sys.stderr), warnings.catch_warnings():
         try:
             return _run(args, stdout)
         except Exception as exc:  # an interrupt prints nothing on stdout (exit 130, see cdadt.cli)
@@ -72,7 +73,7 @@ def _run(args: argparse.Namespace, stdout: TextIO) -> int:
     plot_path = None
     if args.plot:
         # Refuse an unwritable path or an unknown format now, not after the whole mission.
-        from cdadt.adapter.plot import check_plot_path
+        from cdadt.adapter.plots.profile import check_plot_path
 
         plot_path = check_plot_path(args.plot)
 
@@ -84,12 +85,12 @@ def _run(args: argparse.Namespace, stdout: TextIO) -> int:
     from cdadt.adapter import Study
 
     study = Study(case, progress=progress, iprint=2 if args.verbose else -1)
-    from cdadt.adapter.engine_surrogate import prepare_engine_surrogate
+    from cdadt.adapter.mission.engine_surrogate import prepare_engine_surrogate
 
     prepare_engine_surrogate(progress)  # a first run trains it: one line instead of its optimizer's log
     result = study.run()
     if plot_path is not None:
-        from cdadt.adapter.plot import plot_profile
+        from cdadt.adapter.plots.profile import plot_profile
 
         progress(f"wrote {plot_profile(result, plot_path, title=case.title or None)}")
 
@@ -108,7 +109,7 @@ def _run(args: argparse.Namespace, stdout: TextIO) -> int:
 
 def _refusal(args: argparse.Namespace, exc: Exception) -> dict[str, Any]:
     """Return the JSON document of a run that could not start or finish: no results, the error."""
-    from cdadt.adapter.study import StudyResult
+    from cdadt.adapter.solve.result import StudyResult
 
     document: dict[str, Any] = dict.fromkeys(StudyResult.SUMMARY_KEYS)
     document.update(model=args.model, converged=False, error=str(exc))
