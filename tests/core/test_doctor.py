@@ -107,6 +107,11 @@ def test_mpi_half_installed_or_silent_is_a_problem(monkeypatch):
 def test_the_engine_deck_untrained_is_a_note_and_unreadable_a_problem(monkeypatch):
     from cdadt.adapter.mission import engine_surrogate
 
+    monkeypatch.setattr(engine_surrogate, "shipped_deck_installed", lambda: True)
+    assert check_engine_deck().status == "ok" and "shipped deck" in check_engine_deck().detail
+    monkeypatch.setattr(engine_surrogate, "shipped_deck_installed", lambda: False)
+    monkeypatch.setattr(engine_surrogate, "engine_surrogate_trained", lambda: True)
+    assert check_engine_deck().status == "note" and "replaces it with the shipped deck" in check_engine_deck().detail
     monkeypatch.setattr(engine_surrogate, "engine_surrogate_trained", lambda: False)
     assert check_engine_deck().status == "note" and "the first mission installs" in check_engine_deck().detail
 

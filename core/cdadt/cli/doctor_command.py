@@ -289,11 +289,11 @@ def check_mpi(timeout: float = MPI_TIMEOUT_S) -> Finding:
 
 
 def check_engine_deck() -> Finding:
-    """Return whether OpenConcept's CFM56 surrogate is trained here, or the first mission will train it."""
+    """Return which CFM56 deck OpenConcept's cache holds: cdadt's shipped one, another, or none yet."""
     try:
-        from cdadt.adapter.mission.engine_surrogate import engine_surrogate_trained
+        from cdadt.adapter.mission.engine_surrogate import engine_surrogate_trained, shipped_deck_installed
 
-        trained = engine_surrogate_trained()
+        trained, shipped = engine_surrogate_trained(), shipped_deck_installed()
     except Exception as exc:  # a broken OpenConcept install: say so rather than fail the doctor
         return Finding(
             "engine deck",
@@ -302,9 +302,15 @@ def check_engine_deck() -> Finding:
             f"cannot be read: {type(exc).__name__}: {exc}",
             "pip install --force-reinstall openconcept",
         )
-    if trained:
-        found = "in OpenConcept's cache: missions start without training"
+    if shipped:
+        found = "cdadt's shipped deck is in OpenConcept's cache: the published numbers, no training"
         return Finding("engine deck", "CFM56 surrogate", "ok", found)
+    if trained:
+        found = (
+            "OpenConcept's cache holds a deck trained in this environment: OpenConcept's own examples fly it; "
+            "cdadt's first mission replaces it with the shipped deck"
+        )
+        return Finding("engine deck", "CFM56 surrogate", "note", found)
     return Finding(
         "engine deck",
         "CFM56 surrogate",

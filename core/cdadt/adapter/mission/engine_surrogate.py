@@ -45,6 +45,7 @@ __all__ = [
     "export_engine_deck",
     "install_engine_deck",
     "prepare_engine_surrogate",
+    "shipped_deck_installed",
     "stdout_to_file",
 ]
 
@@ -113,6 +114,12 @@ def engine_surrogate_trained(directory: Path | None = None) -> bool:
         if cached is None or str(cached["hash"]) != hashes[output]:
             return False
     return True
+
+
+def shipped_deck_installed(directory: Path | None = None) -> bool:
+    """Return whether the cache in ``directory`` (default :func:`cache_directory`) holds cdadt's shipped deck."""
+    directory = cache_directory() if directory is None else Path(directory)
+    return _holds_shipped_deck(directory, _shipped_deck())
 
 
 def _holds_shipped_deck(directory: Path, deck: dict[str, dict[str, np.ndarray]]) -> bool:
