@@ -309,7 +309,7 @@ def test_jobs_without_mpi_runs_serially_and_says_so(monkeypatch, capsys):
 
 
 def test_axes_are_labelled_in_words_with_readable_units():
-    from cdadt.adapter.sweep_plot import input_label
+    from cdadt.adapter.plots.sweep import input_label
 
     assert input_label("ac|geom|wing|S_ref", "m**2") == "wing area S_ref (m²)"
     assert input_label("ac|geom|wing|c4sweep", "deg") == "wing quarter-chord sweep Λ (°)"

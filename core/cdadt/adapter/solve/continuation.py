@@ -31,18 +31,15 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 import openmdao.api as om
 
 from cdadt.adapter.solve.result import StageReport
 from cdadt.adapter.solve.stages import Stage, convergence_stages, set_stage, set_takeoff_guesses
-from cdadt.cases import Quantity, load_case
+from cdadt.cases import Case, Quantity, load_case
 from cdadt.models import AerodynamicLoads, CompositeLoads
-
-if TYPE_CHECKING:
-    from cdadt.adapter.solve.study import Study
 
 __all__ = [
     "Attempt",
@@ -53,6 +50,7 @@ __all__ = [
     "MissionState",
     "StagedProfile",
     "StartStrategy",
+    "StudyLike",
     "capture_state",
     "default_starts",
     "restore_state",
@@ -72,6 +70,22 @@ def restore_state(problem: om.Problem, state: MissionState) -> None:
     """Set every output ``state`` holds on ``problem`` (set up; same structure as where it came from)."""
     for name, value in state.items():
         problem.set_val(name, value)
+
+
+class StudyLike(Protocol):
+    """What a start strategy uses of the study it starts (:class:`cdadt.adapter.Study` is one)."""
+
+    case: Case
+    model: type[AerodynamicLoads]
+
+    def progress(self, line: str) -> None:
+        """Report one line of progress."""
+
+    def new_problem(self, model: type[AerodynamicLoads], workspace: object, *, own: bool) -> om.Problem:
+        """Return a set-up mission problem of ``model`` sharing ``workspace``."""
+
+    def fly_stage(self, problem: om.Problem, stage: Stage, label: str) -> StageReport:
+        """Solve one stage on ``problem`` and report it, never raising for a failed solve."""
 
 
 @dataclass(frozen=True)
@@ -120,7 +134,7 @@ class StartStrategy(ABC):
 
     name: str = ""
 
-    def applies(self, study: Study, earlier: Sequence[Attempt]) -> bool:
+    def applies(self, study: StudyLike, earlier: Sequence[Attempt]) -> bool:
         """Return whether to try this strategy, given the attempts already made (all failed).
 
         Default: always.
@@ -128,7 +142,7 @@ class StartStrategy(ABC):
         return True
 
     @abstractmethod
-    def fly(self, study: Study, flight: Flight) -> Attempt:
+    def fly(self, study: StudyLike, flight: Flight) -> Attempt:
         """Fly ``flight`` through this strategy's solves on a fresh problem; never raise for a failed solve."""
 
 
@@ -137,7 +151,7 @@ class StagedProfile(StartStrategy):
 
     name = "staged profile"
 
-    def fly(self, study: Study, flight: Flight) -> Attempt:
+    def fly(self, study: StudyLike, flight: Flight) -> Attempt:
         """Fly the warm-up, the gentle descent and the case's mission, each from the last."""
         problem, workspace = flight.new_problem()
         set_takeoff_guesses(problem, study.case.mission)
@@ -159,13 +173,13 @@ class FromShippedAircraft(StartStrategy):
 
     name = "from the shipped aircraft"
 
-    def applies(self, study: Study, earlier: Sequence[Attempt]) -> bool:
+    def applies(self, study: StudyLike, earlier: Sequence[Attempt]) -> bool:
         """Whether the last attempt failed at its warm-up, for another aircraft than the shipped one."""
         if not earlier or not earlier[-1].stages or earlier[-1].stages[0].converged:
             return False
         return study.case.aircraft_inputs() != shipped_aircraft()
 
-    def fly(self, study: Study, flight: Flight) -> Attempt:
+    def fly(self, study: StudyLike, flight: Flight) -> Attempt:
         """Fly the warm-up shipped, the warm-up the case's, then the remaining stages."""
         study.progress(
             f"{flight.label}the warm-up failed from the cold start: flying it with the shipped aircraft first"
@@ -206,11 +220,11 @@ class BaseModelFirst(StartStrategy):
         self.inner = StagedProfile() if inner is None else inner
         self.name = f"base model first, {self.inner.name}"
 
-    def applies(self, study: Study, earlier: Sequence[Attempt]) -> bool:
+    def applies(self, study: StudyLike, earlier: Sequence[Attempt]) -> bool:
         """Whether the study's model is a buildup and the inner strategy applies."""
         return issubclass(study.model, CompositeLoads) and self.inner.applies(study, earlier)
 
-    def fly(self, study: Study, flight: Flight) -> Attempt:
+    def fly(self, study: StudyLike, flight: Flight) -> Attempt:
         """Fly the base by the inner strategy, then the buildup's mission once from its solution."""
         problem, workspace = flight.new_problem()
         set_takeoff_guesses(problem, study.case.mission)
@@ -244,7 +258,7 @@ class FromSolution(StartStrategy):
         self.state = state
         self.name = name
 
-    def fly(self, study: Study, flight: Flight) -> Attempt:
+    def fly(self, study: StudyLike, flight: Flight) -> Attempt:
         """Set the state and the case's aircraft, then solve the case's mission."""
         problem, workspace = flight.new_problem()
         final = convergence_stages(study.case.mission)[-1]
@@ -255,7 +269,7 @@ class FromSolution(StartStrategy):
 
 
 def fly_from_state(
-    study: Study,
+    study: StudyLike,
     problem: om.Problem,
     state: MissionState,
     stage: Stage,
