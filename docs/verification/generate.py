@@ -124,9 +124,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     args.output.mkdir(parents=True, exist_ok=True)
     context = Context(output=args.output, quick=args.quick, written=[], timings={})
-    for name, section in SECTIONS.items():
-        if args.quick and name not in QUICK_SECTIONS:
-            continue
+    chosen = [name for name in SECTIONS if not args.quick or name in QUICK_SECTIONS]
+    for number, name in enumerate(chosen, start=1):
+        section = SECTIONS[name]
+        print(f"generate: section {number}/{len(chosen)}: {name} ...", file=sys.stderr, flush=True)
         start = time.perf_counter()
         context.section = name
         with warnings.catch_warnings():
@@ -134,7 +135,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             warnings.simplefilter("ignore", FutureWarning)
             section(context)
         context.timings[name] = time.perf_counter() - start
-        print(f"{name}: {context.timings[name]:.1f} s", file=sys.stderr)
+        print(f"generate: {name} done in {context.timings[name]:.1f} s", file=sys.stderr, flush=True)
     for path in context.written:
         print(path)
     return 0

@@ -9,6 +9,7 @@ import contextlib
 import csv
 import functools
 import io
+import sys
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -177,6 +178,11 @@ def new_figure(columns: int, width: float = 11.0, height: float = 4.2, rows: int
 # --------------------------------------------------------------------------- parity
 
 
+def say(line: str) -> None:
+    """Report progress on standard error (standard output lists the files written)."""
+    print(f"generate: {line}", file=sys.stderr, flush=True)
+
+
 def fly_reference():
     """OpenConcept's own B738_sizing example, at NUM_NODES, its solver output swallowed."""
     from openconcept.examples.B738_sizing import run_738_sizing_analysis
@@ -184,7 +190,7 @@ def fly_reference():
     from cdadt.adapter.mission.engine_surrogate import install_engine_deck
 
     install_engine_deck()  # OpenConcept flies cdadt's shipped CFM56 deck too: the same engine
-
+    say(f"flying OpenConcept's own B738_sizing at {NUM_NODES} nodes ...")
     with contextlib.redirect_stdout(io.StringIO()):
         return run_738_sizing_analysis(num_nodes=NUM_NODES)
 
@@ -193,7 +199,9 @@ def fly_reference():
 def fly_study(model_name: str):
     from cdadt.adapter import Study
 
-    result = Study(load_case(model=model_name, settings=[f"mission.num_nodes={NUM_NODES}"])).run()
+    say(f"flying the B738 case with {model_name} at {NUM_NODES} nodes ...")
+    case = load_case(model=model_name, settings=[f"mission.num_nodes={NUM_NODES}"])
+    result = Study(case, progress=lambda line: say(f"  {line}")).run()
     if not result.converged:
         raise SystemExit(f"the {model_name} mission did not converge: {result.message}")
     return result

@@ -20,6 +20,7 @@ from verification_common import (
     fly_study,
     new_figure,
     relative,
+    say,
     write_csv,
     write_text,
 )
@@ -62,8 +63,9 @@ def section_parity(context: Context) -> None:
         if record.status == "ok" and record.role == "complete" and record.model_name not in flown:
             from cdadt.adapter import Study
 
+            say(f"flying the B738 case with {record.model_name} at {NUM_NODES} nodes ...")
             case = load_case(model=record.model_name, settings=[f"mission.num_nodes={NUM_NODES}"])
-            flown[record.model_name] = Study(case).run()
+            flown[record.model_name] = Study(case, progress=lambda line: say(f"  {line}")).run()
     names = sorted(flown)
 
     def cell(name: str, attribute: str) -> str:
@@ -189,7 +191,12 @@ def optimize_wing(model_name: str):
     from cdadt.adapter.drivers.optimize import OptimizationStudy
     from cdadt.cases import optimize_case_path
 
-    study = OptimizationStudy(load_case(optimize_case_path(), model=model_name))
+    say(f"optimizing the b738_wing with {model_name} ...")
+    study = OptimizationStudy(
+        load_case(optimize_case_path(), model=model_name),
+        progress=lambda line: say(f"  {line}"),
+        on_evaluation=lambda evaluation: say(f"  evaluation {evaluation.number}: {evaluation.objective:,.3f}"),
+    )
     with contextlib.redirect_stdout(io.StringIO()):
         result = study.optimize()
     if not result.success:

@@ -25,6 +25,7 @@ from verification_common import (
     cruise_condition,
     new_figure,
     relative,
+    say,
     wing_label,
     write_csv,
     write_text,
@@ -52,6 +53,7 @@ def section_gradients(context: Context) -> None:
         "",
     ]
     for name in SHIPPED_MODELS:
+        say(f"  gradients of {name} over the conformance panel ...")
         errors = gradient_errors(get_model(name), wings=wings)
         write_csv(
             context.path(f"gradients_{name}.csv"),
@@ -88,6 +90,7 @@ def section_step_study(context: Context) -> None:
     columns = min(len(SHIPPED_MODELS), 2)  # two per row: four models side by side would not read
     figure, axes = new_figure(columns, height=5.0, rows=-(-len(SHIPPED_MODELS) // columns))
     for ax, name in zip(axes, SHIPPED_MODELS, strict=True):
+        say(f"  step study of {name} ...")
         errors: dict[str, GradientError] = gradient_errors(
             get_model(name), wings=wing, condition=condition, steps=steps
         )
