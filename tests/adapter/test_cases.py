@@ -65,7 +65,7 @@ def test_case_without_aircraft_flies_the_b738_data_and_overrides_apply():
         ({"mission": {"climb": {"eas_kn": [230, 240, 250]}}}, "mission.climb.eas_kn must be a number or"),
         ({"mission": {"cruise": {"eas_kn": 0}}}, "mission.cruise.eas_kn must be positive"),
         ({"mission": {"descent": 5}}, "mission.descent must be a table"),
-        ({"solver": {"maxiter": 0}}, "solver.maxiter must be a positive integer"),
+        ({"solver": {"maxiter": 0}}, "solver.maxiter must be an integer from 1 to 1000, got 0"),
         ({"model": {"name": 3}}, "model.name must be a string"),
         ({"overrides": {"ac|geom|wing|span": 30}}, "overrides.ac|geom|wing|span is not an aircraft input"),
         ({"overrides": {"ac|geom|wing|AR": True}}, "overrides.ac|geom|wing|AR must be a number"),
@@ -214,7 +214,7 @@ def test_binary_or_unreadable_case_file_is_named(tmp_path):
     binary.write_bytes(b"\x89PNG\r\n\x1a\n\x00\xff\xfe")
     with pytest.raises(CaseError, match=re.escape(f"case file {str(binary)!r} is not a UTF-8 text file")):
         load_case(binary)
-    with pytest.raises(CaseError, match=re.escape(f"case file {str(tmp_path)!r} cannot be read")):
+    with pytest.raises(CaseError, match=re.escape(f"case file {str(tmp_path)!r} is a directory; give a TOML file")):
         load_case(tmp_path)
 
 

@@ -95,10 +95,10 @@ def test_case_file_section_is_read_with_the_optimize_band_syntax():
             "'ac|geom|wing|span' is not an aircraft input",
         ),
         ({"vary": {AR: {"lower": 10, "upper": 8, "n": 2}}}, "lower must be below upper"),
-        ({"vary": {AR: {"lower": 8, "upper": 10, "n": 0}}}, "sweep.vary.ac|geom|wing|AR.n must be a positive integer"),
+        ({"vary": {AR: {"lower": 8, "upper": 10, "n": 0}}}, "AR.n must be an integer from 2 to 100000, got 0"),
         ({"vary": {AR: {"lower": 8, "upper": 10, "values": [9]}}}, "give values or lower/upper/n, not both"),
         ({"vary": {AR: {"lower": 8, "upper": 10}}}, "needs n (the number of levels) or values"),
-        ({"vary": {AR: {"lower": 8, "upper": 10, "step": 1}}}, "unknown key sweep.vary.ac|geom|wing|AR.step"),
+        ({"vary": {AR: {"lower": 8, "upper": 10, "step": 1}}}, "unknown key 'sweep.vary.ac|geom|wing|AR.step'"),
         ({"design": "sobol", "vary": {AR: {"values": [9]}}}, "sweep.design must be one of full_factorial, lhs, list"),
         ({"design": "lhs", "vary": {AR: {"lower": 8, "upper": 10}}}, "needs sweep.samples"),
         ({"design": "lhs", "samples": 4, "vary": {AR: {"values": [8, 9]}}}, "a Latin hypercube samples lower..upper"),
@@ -147,7 +147,7 @@ def test_vary_option():
     for bad, message in [
         ("ac|geom|wing|AR", "expects NAME=LOW:HIGH:N"),
         ("ac|geom|wing|AR=8:x:3", "upper must be a number, got 'x'"),
-        ("ac|geom|wing|AR=8:11:2.5", "n must be a number"),
+        ("ac|geom|wing|AR=8:11:2.5", "N must be a whole number of levels, got .2.5."),
         ("AR=8:11:3", "'AR' is not an aircraft input"),
     ]:
         with pytest.raises(CaseError, match=message):

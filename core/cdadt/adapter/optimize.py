@@ -33,13 +33,14 @@ from typing import Any
 import numpy as np
 import openmdao.api as om
 from openmdao.core.constants import INF_BOUND
-from openmdao.utils.units import convert_units, is_compatible, valid_units
+from openmdao.utils.units import convert_units
 
 from cdadt.adapter.analysis import BLOCK_FUEL, MTOW, OEW, TOFL, TOTAL_FUEL
 from cdadt.adapter.backoff import BackOffScipyDriver, Evaluation, FailedDesignError
-from cdadt.adapter.study import Progress, Study, StudyResult, _profile, _scalar, envelope_warnings
+from cdadt.adapter.study import OpenMDAOUnits, Progress, Study, StudyResult, _profile, _scalar, envelope_warnings
 from cdadt.cases import AIRCRAFT_INPUTS, Band, Case, CaseError, OptimizeSettings
 from cdadt.cases.optimize import CONSTRAINTS, OBJECTIVES
+from cdadt.cases.validation import check_band, check_units
 
 __all__ = [
     "ACTIVE_TOL",
@@ -129,7 +130,7 @@ def check_optimize(case: Case) -> OptimizeSettings:
     aircraft = case.aircraft_inputs()
     for name, band in settings.design.items():
         key = f"{case.source}: optimize.design.{name}"
-        _check_band_units(key, band, AIRCRAFT_INPUTS[name])
+        check_band(key, name, (band.lower, band.upper), band.units, OpenMDAOUnits)
         start = aircraft[name]
         value = start.value
         if start.units != band.units and start.units is not None and band.units is not None:
@@ -143,19 +144,8 @@ def check_optimize(case: Case) -> OptimizeSettings:
         key = f"{case.source}: optimize.constraints.{name}"
         if name == settings.objective:
             raise CaseError(f"{key}: {name} is the objective; it cannot also be constrained")
-        _check_band_units(key, band, CONSTRAINTS[name])
+        check_units(key, band.units, CONSTRAINTS[name], OpenMDAOUnits)
     return settings
-
-
-def _check_band_units(key: str, band: Band, expected: str | None) -> None:
-    if expected is None:
-        if band.units is not None:
-            raise CaseError(f"{key} is dimensionless and takes no units, got {band.units!r}")
-    elif band.units is not None:
-        if not valid_units(band.units):
-            raise CaseError(f"{key}: {band.units!r} is not a unit OpenMDAO knows")
-        if not is_compatible(band.units, expected):
-            raise CaseError(f"{key}: {band.units!r} cannot be converted to {expected!r}")
 
 
 def _unit_text(units: str | None) -> str:

@@ -32,8 +32,8 @@ from cdadt.adapter.analysis import (
 )
 from cdadt.adapter.diagnosis import BoundWatch, Diagnosis, diagnose
 from cdadt.adapter.linesearch import BacktrackOnAnalysisError
-from cdadt.cases import AIRCRAFT_INPUTS, PHASES, Case, CaseError, ModelChoice, Quantity, load_case
-from cdadt.cases.limits import AIRCRAFT_LIMITS
+from cdadt.cases import PHASES, Case, CaseError, ModelChoice, Quantity, load_case
+from cdadt.cases.validation import check_case_units
 from cdadt.models import AerodynamicLoads, CompositeLoads, LoadsError
 from cdadt.models.envelope import outside_envelope
 from cdadt.plugins import PluginError, compose_installed
@@ -146,29 +146,27 @@ def resolve_model(choice: ModelChoice, source: str = "<case>") -> type[Aerodynam
         raise CaseError(f"{source}: model: {exc}") from None
 
 
+class OpenMDAOUnits:
+    """OpenMDAO's unit tools in the form :func:`cdadt.cases.validation.check_units` asks for."""
+
+    name = "OpenMDAO"
+    valid = staticmethod(valid_units)
+    compatible = staticmethod(is_compatible)
+
+    @staticmethod
+    def convert(value: float, units: str, expected: str) -> float:
+        """Return ``value`` in ``units`` converted to ``expected``."""
+        return float(convert_units(value, units, expected))
+
+
 def check_units(case: Case) -> None:
     """Raise :class:`CaseError` naming the first aircraft value whose units cannot be used.
 
     A value in other units than the analysis's is converted and held to its physical range
-    (:data:`~cdadt.cases.limits.AIRCRAFT_LIMITS`), which the case could not do without units.
+    (:data:`~cdadt.cases.limits.AIRCRAFT_LIMITS`), which the case could not do without units
+    (see :func:`cdadt.cases.validation.check_case_units`).
     """
-    for section, quantities in (("aircraft", case.aircraft), ("overrides", case.overrides)):
-        for name, quantity in quantities.items():
-            key = f"{case.source}: {section}.{name}"
-            expected = AIRCRAFT_INPUTS[name]
-            if expected is None:
-                if quantity.units is not None:
-                    raise CaseError(f"{key} is dimensionless and takes no units, got {quantity.units!r}")
-            elif not valid_units(quantity.units):
-                raise CaseError(f"{key}: {quantity.units!r} is not a unit OpenMDAO knows")
-            elif not is_compatible(quantity.units, expected):
-                raise CaseError(f"{key}: {quantity.units!r} cannot be converted to {expected!r}")
-            elif quantity.units != expected:
-                # The case checked values stated in the analysis's units; these it could not convert.
-                value = float(convert_units(quantity.value, quantity.units, expected))
-                problem = AIRCRAFT_LIMITS[name].problem(f"{case.source}: {section}.{name}", value, expected)
-                if problem:
-                    raise CaseError(f"{problem}, from {quantity.value!r} {quantity.units}")
+    check_case_units(case, OpenMDAOUnits)
 
 
 class Study:

@@ -44,9 +44,10 @@ import openmdao.api as om
 from openmdao.drivers.doe_generators import DOEGenerator
 from openmdao.utils.units import convert_units
 
-from cdadt.adapter.study import Study, check_units
+from cdadt.adapter.study import OpenMDAOUnits, Study, check_units
 from cdadt.cases import Case, CaseError, parse_case
 from cdadt.cases.sweep import RESULTS, SweepBand, SweepLimits, SweepSettings
+from cdadt.cases.validation import check_band
 
 __all__ = [
     "POINT",
@@ -599,15 +600,6 @@ def _span(case: Case) -> float:
 
 
 def _check_band_units(bands: Sequence[SweepBand], source: str) -> None:
-    from openmdao.utils.units import is_compatible, valid_units
-
-    from cdadt.cases import AIRCRAFT_INPUTS
-
     for band in bands:
-        expected = AIRCRAFT_INPUTS[band.name]
-        key = f"{source}: sweep.vary.{band.name}.units"
-        if expected is None:
-            if band.units is not None:
-                raise CaseError(f"{key}: {band.name} is dimensionless and takes no units, got {band.units!r}")
-        elif not valid_units(band.units) or not is_compatible(band.units, expected):
-            raise CaseError(f"{key}: {band.units!r} cannot be converted to {expected!r}")
+        bounds = band.values if band.values is not None else (band.lower, band.upper)
+        check_band(f"{source}: sweep.vary.{band.name}", band.name, bounds, band.units, OpenMDAOUnits)

@@ -7,10 +7,12 @@ quantity is for :mod:`cdadt.adapter` to check, which owns OpenMDAO's unit tools.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
+
+from cdadt.cases.errors import CaseError
+from cdadt.cases.validation import check_keys, number, unit_string
 
 __all__ = ["Band", "parse_band"]
 
@@ -46,9 +48,9 @@ def parse_band(key: str, entry: Any, *, require: str = "both") -> Band:
 
     Raises
     ------
-    ValueError
+    CaseError
         Naming ``key``: not a table, an unknown key, a missing or non-finite bound, lower not
-        below upper, empty units. (:func:`parse_optimize` reports it as a ``CaseError``.)
+        below upper, empty units.
 
     Examples
     --------
@@ -59,30 +61,20 @@ def parse_band(key: str, entry: Any, *, require: str = "both") -> Band:
     >>> parse_band("b", {"lower": 12, "upper": 7})
     Traceback (most recent call last):
     ...
-    ValueError: b: lower (12.0) must be below upper (7.0)
+    cdadt.cases.errors.CaseError: b: lower (12.0) must be below upper (7.0)
     """
     if not isinstance(entry, Mapping):
-        raise ValueError(f"{key} must be a table {{ lower = .., upper = .., units = .. }}, got {entry!r}")
-    for name in entry:
-        if name not in ("lower", "upper", "units"):
-            raise ValueError(f"unknown key {f'{key}.{name}'!r}; allowed here: lower, upper, units")
-    bounds = {}
-    for name in ("lower", "upper"):
-        value = entry.get(name)
-        if value is not None:
-            if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-                raise ValueError(f"{key}.{name} must be a finite number, got {value!r}")
-            value = float(value)
-        bounds[name] = value
+        raise CaseError(f"{key} must be a table {{ lower = .., upper = .., units = .. }}, got {entry!r}")
+    check_keys(key, entry, ("lower", "upper", "units"))
+    bounds = {
+        name: None if entry.get(name) is None else number(f"{key}.{name}", entry[name]) for name in ("lower", "upper")
+    }
     lower, upper = bounds["lower"], bounds["upper"]
     if require == "both" and (lower is None or upper is None):
         missing = " and ".join(name for name, value in bounds.items() if value is None)
-        raise ValueError(f"{key} needs both lower and upper; {missing} missing")
+        raise CaseError(f"{key} needs both lower and upper; {missing} missing")
     if lower is None and upper is None:
-        raise ValueError(f"{key} needs a lower or an upper limit")
+        raise CaseError(f"{key} needs a lower or an upper limit")
     if lower is not None and upper is not None and not lower < upper:
-        raise ValueError(f"{key}: lower ({lower!r}) must be below upper ({upper!r})")
-    units = entry.get("units")
-    if units is not None and (not isinstance(units, str) or not units.strip()):
-        raise ValueError(f"{key}.units must be a non-empty string, got {units!r}")
-    return Band(lower, upper, units)
+        raise CaseError(f"{key}: lower ({lower!r}) must be below upper ({upper!r})")
+    return Band(lower, upper, unit_string(f"{key}.units", entry.get("units")))

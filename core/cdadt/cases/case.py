@@ -2,9 +2,9 @@
 
 Everything in a case is validated when it is read, before any analysis is built: an unknown key,
 a value of the wrong type or an impossible number raises :class:`CaseError` naming the dotted key
-(``mission.climb.eas_kn``) and what is allowed. Unit *compatibility* is the one check left to
-:mod:`cdadt.adapter`, which owns OpenMDAO's unit tools; this module imports the standard library
-only.
+(``mission.climb.eas_kn``) and what is allowed (the checks: :mod:`cdadt.cases.validation`). Unit
+*compatibility* needs unit tools, which :mod:`cdadt.adapter` hands to
+:func:`~cdadt.cases.validation.check_case_units`; this module imports the standard library only.
 
 A case file has up to six top-level entries, all optional::
 
@@ -21,21 +21,17 @@ A case file has up to six top-level entries, all optional::
 
 from __future__ import annotations
 
-import math
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
-from importlib import resources
-from pathlib import Path
 from types import MappingProxyType
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
+from cdadt.cases.errors import CaseError
+from cdadt.cases.files import default_case_path, read_case_table
 from cdadt.cases.inputs import AIRCRAFT_INPUTS
-from cdadt.cases.limits import AIRCRAFT_LIMITS
-
-if TYPE_CHECKING:
-    from cdadt.cases.optimize import OptimizeSettings
-    from cdadt.cases.sweep import SweepSettings
+from cdadt.cases.optimize import OptimizeSettings, parse_optimize
+from cdadt.cases.sweep import SweepSettings, parse_sweep
+from cdadt.cases.validation import check_in_range, check_keys, integer, number, require_table, string, unit_string
 
 __all__ = [
     "PHASES",
@@ -46,13 +42,9 @@ __all__ = [
     "PhaseProfile",
     "Quantity",
     "SolverSettings",
-    "default_case_path",
     "parse_case",
-    "read_case_table",
+    "parse_model",
 ]
-
-DEFAULT_CASE = "b738.toml"
-"""The case shipped inside this package, run by ``cdadt run`` without an argument."""
 
 PHASES: tuple[str, ...] = (
     "climb",
@@ -70,9 +62,9 @@ MAX_NUM_NODES = 101
 """The most nodes per phase a case may fly: each node adds unknowns to all eleven phases of one
 Newton solve, and 101 already resolves every phase far beyond the shipped 11."""
 
-
-class CaseError(ValueError):
-    """Raised when a case file is unreadable or a key in it is unknown, mistyped or out of range."""
+MAX_SOLVER_ITERATIONS = 1000
+"""The most Newton iterations a solve may take: a converging mission needs a few dozen, and each
+iteration of the full mission is a linear solve of every phase."""
 
 
 @dataclass(frozen=True)
@@ -193,33 +185,6 @@ class Case:
         return {name: self.overrides.get(name, self.aircraft[name]) for name in AIRCRAFT_INPUTS}
 
 
-def default_case_path() -> Path:
-    """Return the path of the shipped default case, ``b738.toml``."""
-    return Path(str(resources.files("cdadt.cases").joinpath(DEFAULT_CASE)))
-
-
-def read_case_table(path: str | Path | None = None) -> dict[str, Any]:
-    """Return the raw TOML table of a case file (default: the shipped B738 case).
-
-    Raises
-    ------
-    CaseError
-        If the file does not exist or is not valid TOML.
-    """
-    path = default_case_path() if path is None else Path(path)
-    try:
-        with path.open("rb") as stream:
-            return tomllib.load(stream)
-    except FileNotFoundError:
-        raise CaseError(f"case file {str(path)!r} does not exist") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise CaseError(f"case file {str(path)!r} is not valid TOML: {exc}") from None
-    except UnicodeDecodeError as exc:
-        raise CaseError(f"case file {str(path)!r} is not a UTF-8 text file (byte {exc.start}): not TOML") from None
-    except OSError as exc:
-        raise CaseError(f"case file {str(path)!r} cannot be read: {exc.strerror or exc}") from None
-
-
 def parse_case(table: Mapping[str, Any], source: str = "<case>") -> Case:
     """Validate a raw case table and return the :class:`Case` it describes.
 
@@ -237,56 +202,59 @@ def parse_case(table: Mapping[str, Any], source: str = "<case>") -> Case:
 
 
 def _parse(table: Mapping[str, Any], source: str) -> Case:
-    from cdadt.cases.sweep import parse_sweep  # imports this module
-
-    _check_keys("", table, ("title", "model", "mission", "solver", "aircraft", "overrides", "optimize", "sweep"))
-    title = _string("title", table.get("title", ""))
+    check_keys("", table, ("title", "model", "mission", "solver", "aircraft", "overrides", "optimize", "sweep"))
+    title = string("title", table.get("title", ""))
     if "aircraft" in table:
-        aircraft = _aircraft("aircraft", _table("aircraft", table["aircraft"]), complete=True)
+        aircraft = _aircraft("aircraft", require_table("aircraft", table["aircraft"]), complete=True)
     else:
         aircraft = _default_aircraft()
     return Case(
         source=source,
         title=title,
-        model=_model(_table("model", table.get("model", {}))),
-        mission=_mission(_table("mission", table.get("mission", {}))),
-        solver=_solver(_table("solver", table.get("solver", {}))),
+        model=parse_model(require_table("model", table.get("model", {}))),
+        mission=_mission(require_table("mission", table.get("mission", {}))),
+        solver=_solver(require_table("solver", table.get("solver", {}))),
         aircraft=aircraft,
-        overrides=_aircraft("overrides", _table("overrides", table.get("overrides", {})), complete=False),
-        optimize=_optimize(table["optimize"]) if "optimize" in table else None,
+        overrides=_aircraft("overrides", require_table("overrides", table.get("overrides", {})), complete=False),
+        optimize=parse_optimize(table["optimize"]) if "optimize" in table else None,
         sweep=parse_sweep(table["sweep"]) if "sweep" in table else None,
     )
 
 
-def _optimize(table: Any) -> OptimizeSettings:
-    from cdadt.cases.optimize import parse_optimize  # imported here: that module builds on this one
-
-    return parse_optimize(table, CaseError)
-
-
 def _default_aircraft() -> Mapping[str, Quantity]:
     table = read_case_table(default_case_path())
-    return _aircraft("aircraft", _table("aircraft", table.get("aircraft", {})), complete=True)
+    return _aircraft("aircraft", require_table("aircraft", table.get("aircraft", {})), complete=True)
 
 
-def _model(table: Mapping[str, Any], key: str = "model") -> ModelChoice:
-    name = _string(f"{key}.name", table.get("name", ModelChoice.name))
+def parse_model(table: Mapping[str, Any], key: str = "model") -> ModelChoice:
+    """Validate a raw ``[model]`` table (or one ``[[model.add]]`` entry, at ``key``) into a :class:`ModelChoice`.
+
+    Raises
+    ------
+    CaseError
+        Naming the dotted key: a name that is not a model name, an increment without a name or
+        with increments of its own, a model that appears twice.
+    """
+    name = string(f"{key}.name", table.get("name", ModelChoice.name))
     if not name or any(not part for part in name.split("+")):
         raise CaseError(f"{key}.name must be a model name, or model names joined by '+', got {name!r}")
     # Every other key is an option of the model; the model itself rejects unknown ones by name.
     options = {k: value for k, value in table.items() if k not in ("name", "add")}
-    add = table.get("add", []) if key == "model" else []
+    if key != "model" and "add" in table:
+        # A buildup is flat: one base and its increments, never an increment's own increments.
+        raise CaseError(f"{key}.add: an increment has no increments of its own; add each one as a [[model.add]] table")
+    add = table.get("add", [])
     if not isinstance(add, list):
         raise CaseError(f"model.add must be an array of tables ([[model.add]]), got {add!r}")
     increments = []
     for index, entry in enumerate(add):
         where = f"model.add[{index}]"
-        entry = _table(where, entry)
+        entry = require_table(where, entry)
         if "name" not in entry:
             raise CaseError(f"{where} has no name (the increment model's model_name)")
-        if "+" in _string(f"{where}.name", entry["name"]):
+        if "+" in string(f"{where}.name", entry["name"]):
             raise CaseError(f"{where}.name must be one model name, got {entry['name']!r}")
-        increments.append(_model(entry, where))
+        increments.append(parse_model(entry, where))
     choice = ModelChoice(name=name, options=MappingProxyType(options), add=tuple(increments))
     names = [part for part, _ in choice.parts]
     repeated = sorted({part for part in names if names.count(part) > 1})
@@ -297,7 +265,7 @@ def _model(table: Mapping[str, Any], key: str = "model") -> ModelChoice:
 
 def _mission(table: Mapping[str, Any]) -> MissionProfile:
     scalars = [f.name for f in fields(MissionProfile) if f.name != "phases"]
-    _check_keys("mission", table, (*scalars, *PHASES))
+    check_keys("mission", table, (*scalars, *PHASES))
     defaults = MissionProfile()
     values: dict[str, Any] = {}
     num_nodes = table.get("num_nodes", defaults.num_nodes)
@@ -313,7 +281,7 @@ def _mission(table: Mapping[str, Any]) -> MissionProfile:
     for name in scalars:
         if name == "num_nodes":
             continue
-        value = _number(f"mission.{name}", table.get(name, getattr(defaults, name)))
+        value = number(f"mission.{name}", table.get(name, getattr(defaults, name)))
         allow_zero = name in ("loiter_altitude_ft", "loiter_duration_min")
         if value < 0.0 or (value == 0.0 and not allow_zero):
             bound = "not be negative" if allow_zero else "be positive"
@@ -322,12 +290,12 @@ def _mission(table: Mapping[str, Any]) -> MissionProfile:
     phases = dict(defaults.phases)
     for phase in PHASES:
         if phase in table:
-            phases[phase] = _phase(f"mission.{phase}", _table(f"mission.{phase}", table[phase]), phases[phase])
+            phases[phase] = _phase(f"mission.{phase}", require_table(f"mission.{phase}", table[phase]), phases[phase])
     return MissionProfile(**values, phases=MappingProxyType(phases))
 
 
 def _phase(key: str, table: Mapping[str, Any], default: PhaseProfile) -> PhaseProfile:
-    _check_keys(key, table, ("vertical_speed_ft_min", "eas_kn"))
+    check_keys(key, table, ("vertical_speed_ft_min", "eas_kn"))
     vertical_speed = _pair(f"{key}.vertical_speed_ft_min", table.get("vertical_speed_ft_min"))
     eas = _pair(f"{key}.eas_kn", table.get("eas_kn"))
     if eas is not None and min(eas) <= 0.0:
@@ -345,20 +313,18 @@ def _pair(key: str, value: Any) -> tuple[float, float] | None:
     if isinstance(value, list):
         if len(value) != 2:
             raise CaseError(f"{key} must be a number or [first, last], got a list of {len(value)}")
-        return (_number(key, value[0]), _number(key, value[1]))
-    number = _number(key, value)
-    return (number, number)
+        return (number(key, value[0]), number(key, value[1]))
+    constant = number(key, value)
+    return (constant, constant)
 
 
 def _solver(table: Mapping[str, Any]) -> SolverSettings:
-    _check_keys("solver", table, ("maxiter", "atol", "rtol"))
+    check_keys("solver", table, ("maxiter", "atol", "rtol"))
     defaults = SolverSettings()
-    maxiter = table.get("maxiter", defaults.maxiter)
-    if isinstance(maxiter, bool) or not isinstance(maxiter, int) or maxiter < 1:
-        raise CaseError(f"solver.maxiter must be a positive integer, got {maxiter!r}")
+    maxiter = integer("solver.maxiter", table.get("maxiter", defaults.maxiter), maximum=MAX_SOLVER_ITERATIONS)
     tolerances = {}
     for name in ("atol", "rtol"):
-        value = _number(f"solver.{name}", table.get(name, getattr(defaults, name)))
+        value = number(f"solver.{name}", table.get(name, getattr(defaults, name)))
         if value <= 0.0:
             raise CaseError(f"solver.{name} must be positive, got {value!r}")
         tolerances[name] = value
@@ -372,11 +338,8 @@ def _aircraft(section: str, table: Mapping[str, Any], *, complete: bool) -> Mapp
         if name not in AIRCRAFT_INPUTS:
             raise CaseError(f"{key} is not an aircraft input; the inputs are: {', '.join(AIRCRAFT_INPUTS)}")
         quantities[name] = quantity = _quantity(key, entry, AIRCRAFT_INPUTS[name])
-        if quantity.units == AIRCRAFT_INPUTS[name]:
-            # Stated in the analysis's units; any other units are converted and checked by the adapter.
-            problem = AIRCRAFT_LIMITS[name].problem(key, quantity.value, quantity.units)
-            if problem:
-                raise CaseError(problem)
+        # Stated in the analysis's units; any other units are converted and checked with unit tools.
+        check_in_range(key, name, quantity.value, quantity.units, None)
     if complete:
         missing = [name for name in AIRCRAFT_INPUTS if name not in quantities]
         if missing:
@@ -387,40 +350,9 @@ def _aircraft(section: str, table: Mapping[str, Any], *, complete: bool) -> Mapp
 def _quantity(key: str, entry: Any, analysis_units: str | None) -> Quantity:
     """Read ``number`` (in the analysis's units) or ``{ value = number, units = "..." }``."""
     if not isinstance(entry, Mapping):
-        return Quantity(_number(key, entry), analysis_units)
-    _check_keys(key, entry, ("value", "units"))
+        return Quantity(number(key, entry), analysis_units)
+    check_keys(key, entry, ("value", "units"))
     if "value" not in entry:
         raise CaseError(f"{key} has no value")
-    units = entry.get("units", analysis_units)
-    units = None if units is None else _string(f"{key}.units", units)
-    if units is not None and not units.strip():
-        raise CaseError(f"{key}.units must not be empty")
-    return Quantity(_number(f"{key}.value", entry["value"]), units)
-
-
-def _check_keys(where: str, table: Mapping[str, Any], allowed: tuple[str, ...]) -> None:
-    for key in table:
-        if key not in allowed:
-            dotted = f"{where}.{key}" if where else key
-            raise CaseError(f"unknown key {dotted!r}; allowed here: {', '.join(allowed)}")
-
-
-def _table(key: str, value: Any) -> Mapping[str, Any]:
-    if not isinstance(value, Mapping):
-        raise CaseError(f"{key} must be a table, got {value!r}")
-    return value
-
-
-def _string(key: str, value: Any) -> str:
-    if not isinstance(value, str):
-        raise CaseError(f"{key} must be a string, got {value!r}")
-    return value
-
-
-def _number(key: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise CaseError(f"{key} must be a number, got {value!r}")
-    number = float(value)
-    if not math.isfinite(number):
-        raise CaseError(f"{key} must be finite, got {number!r}")
-    return number
+    units = unit_string(f"{key}.units", entry.get("units", analysis_units))
+    return Quantity(number(f"{key}.value", entry["value"]), units)

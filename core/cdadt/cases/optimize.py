@@ -28,7 +28,6 @@ unit tools) before anything is built.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
@@ -37,11 +36,14 @@ from types import MappingProxyType
 from typing import Any
 
 from cdadt.cases.band import Band, parse_band
+from cdadt.cases.errors import CaseError
 from cdadt.cases.inputs import AIRCRAFT_INPUTS
+from cdadt.cases.validation import check_band, check_keys, integer, positive, require_table
 
 __all__ = [
     "CONSTRAINTS",
     "COUNT_INPUTS",
+    "MAX_DRIVER_ITERATIONS",
     "OBJECTIVES",
     "OPTIMIZERS",
     "DriverSettings",
@@ -138,46 +140,47 @@ def optimize_case_path() -> Path:
     return Path(str(resources.files("cdadt.cases").joinpath(WING_CASE)))
 
 
-def parse_optimize(table: Any, error: type[ValueError] = ValueError) -> OptimizeSettings:
+MAX_DRIVER_ITERATIONS = 10_000
+"""The most optimizer iterations a run may ask for: every iteration flies at least one mission
+(SLSQP's own counter is a 32-bit integer, which a larger number wraps to zero iterations)."""
+
+
+def parse_optimize(table: Any) -> OptimizeSettings:
     """Validate a raw ``[optimize]`` table and return its :class:`OptimizeSettings`.
+
+    A design band stated in the input's analysis units is held to its physical range here
+    (:data:`~cdadt.cases.limits.AIRCRAFT_LIMITS`: the optimizer evaluates the bounds); one in
+    other units, by :func:`~cdadt.cases.validation.check_band` with unit tools.
 
     Raises
     ------
-    error
+    CaseError
         Naming the first bad dotted key (``optimize.design...``) and what is allowed.
     """
-    try:
-        return _parse(table)
-    except ValueError as exc:
-        raise error(str(exc)) from None
-
-
-def _parse(table: Any) -> OptimizeSettings:
-    _require_table("optimize", table)
-    _check_keys("optimize", table, ("objective", "design", "constraints", "driver"))
+    require_table("optimize", table)
+    check_keys("optimize", table, ("objective", "design", "constraints", "driver"))
     objective = table.get("objective")
     if objective not in OBJECTIVES:
-        raise ValueError(f"optimize.objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
-    design_table = table.get("design", {})
-    _require_table("optimize.design", design_table)
+        raise CaseError(f"optimize.objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
+    design_table = require_table("optimize.design", table.get("design", {}))
     if not design_table:
-        raise ValueError('optimize.design needs at least one band, e.g. "ac|geom|wing|AR" = { lower = 7, upper = 12 }')
+        raise CaseError('optimize.design needs at least one band, e.g. "ac|geom|wing|AR" = { lower = 7, upper = 12 }')
     design = {}
     for name, entry in design_table.items():
         key = f"optimize.design.{name}"
         if name not in AIRCRAFT_INPUTS:
             allowed = ", ".join(n for n in AIRCRAFT_INPUTS if n not in COUNT_INPUTS)
-            raise ValueError(f"{key} is not a scalar aircraft input; the design inputs are: {allowed}")
+            raise CaseError(f"{key} is not a scalar aircraft input; the design inputs are: {allowed}")
         if name in COUNT_INPUTS:
-            raise ValueError(f"{key} counts something (an integer), so it cannot be a continuous design variable")
-        design[name] = parse_band(key, entry, require="both")
-    constraints_table = table.get("constraints", {})
-    _require_table("optimize.constraints", constraints_table)
+            raise CaseError(f"{key} counts something (an integer), so it cannot be a continuous design variable")
+        design[name] = band = parse_band(key, entry, require="both")
+        check_band(key, name, (band.lower, band.upper), band.units, None)
+    constraints_table = require_table("optimize.constraints", table.get("constraints", {}))
     constraints = {}
     for name, entry in constraints_table.items():
         key = f"optimize.constraints.{name}"
         if name not in CONSTRAINTS:
-            raise ValueError(f"{key} is not a quantity that can be constrained; allowed: {', '.join(CONSTRAINTS)}")
+            raise CaseError(f"{key} is not a quantity that can be constrained; allowed: {', '.join(CONSTRAINTS)}")
         constraints[name] = parse_band(key, entry, require="either")
     return OptimizeSettings(
         objective=objective,
@@ -188,33 +191,23 @@ def _parse(table: Any) -> OptimizeSettings:
 
 
 def _driver(table: Any) -> DriverSettings:
-    _require_table("optimize.driver", table)
-    _check_keys("optimize.driver", table, tuple(DriverSettings.__dataclass_fields__))
+    require_table("optimize.driver", table)
+    check_keys("optimize.driver", table, tuple(DriverSettings.__dataclass_fields__))
     defaults = DriverSettings()
     optimizer = table.get("optimizer", defaults.optimizer)
     if optimizer not in OPTIMIZERS:
-        raise ValueError(f"optimize.driver.optimizer must be one of {', '.join(OPTIMIZERS)}, got {optimizer!r}")
-    maxiter = table.get("maxiter", defaults.maxiter)
-    if isinstance(maxiter, bool) or not isinstance(maxiter, int) or maxiter < 1:
-        raise ValueError(f"optimize.driver.maxiter must be a positive integer, got {maxiter!r}")
-    positive = {}
-    for name in ("tol", "objective_ref"):
-        value = table.get(name, getattr(defaults, name))
-        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value) or value <= 0:
-            raise ValueError(f"optimize.driver.{name} must be a positive number, got {value!r}")
-        positive[name] = float(value)
+        raise CaseError(f"optimize.driver.optimizer must be one of {', '.join(OPTIMIZERS)}, got {optimizer!r}")
+    maxiter = integer(
+        "optimize.driver.maxiter",
+        table.get("maxiter", defaults.maxiter),
+        maximum=MAX_DRIVER_ITERATIONS,
+        why="each iteration flies the mission at least once",
+    )
+    positive_numbers = {
+        name: positive(f"optimize.driver.{name}", table.get(name, getattr(defaults, name)))
+        for name in ("tol", "objective_ref")
+    }
     scaling = table.get("design_scaling", defaults.design_scaling)
     if scaling not in DESIGN_SCALINGS:
-        raise ValueError(f"optimize.driver.design_scaling must be one of {', '.join(DESIGN_SCALINGS)}, got {scaling!r}")
-    return DriverSettings(optimizer=optimizer, maxiter=maxiter, design_scaling=scaling, **positive)
-
-
-def _require_table(key: str, value: Any) -> None:
-    if not isinstance(value, Mapping):
-        raise ValueError(f"{key} must be a table, got {value!r}")
-
-
-def _check_keys(where: str, table: Mapping[str, Any], allowed: tuple[str, ...]) -> None:
-    for key in table:
-        if key not in allowed:
-            raise ValueError(f"unknown key {f'{where}.{key}'!r}; allowed here: {', '.join(allowed)}")
+        raise CaseError(f"optimize.driver.design_scaling must be one of {', '.join(DESIGN_SCALINGS)}, got {scaling!r}")
+    return DriverSettings(optimizer=optimizer, maxiter=maxiter, design_scaling=scaling, **positive_numbers)

@@ -12,7 +12,8 @@ import tomllib
 from collections.abc import Iterable, MutableMapping
 from typing import Any
 
-from cdadt.cases.case import CaseError
+from cdadt.cases.errors import CaseError
+from cdadt.cases.files import MAX_NESTING
 
 __all__ = ["apply_setting", "apply_settings", "parse_setting"]
 
@@ -65,3 +66,5 @@ def _value(text: str) -> Any:
         return tomllib.loads(f"value = {text}")["value"]
     except tomllib.TOMLDecodeError:
         return text
+    except RecursionError:
+        raise CaseError(f"--set value nests tables or arrays too deeply (at most {MAX_NESTING} levels)") from None

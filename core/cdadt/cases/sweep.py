@@ -26,19 +26,23 @@ the number of levels ``n``, or as an explicit ``values`` list::
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from cdadt.cases.case import CaseError
+from cdadt.cases.errors import CaseError
 from cdadt.cases.inputs import AIRCRAFT_INPUTS
+from cdadt.cases.validation import check_band, check_keys, integer, number, positive, require_table, unit_string
 
 __all__ = [
     "DESIGNS",
+    "MAX_POINTS",
+    "MAX_SEED",
     "RESULTS",
     "SweepBand",
     "SweepLimits",
     "SweepSettings",
+    "check_seed",
     "parse_sweep",
     "parse_vary",
     "with_command_line",
@@ -49,6 +53,13 @@ DESIGNS = ("full_factorial", "lhs", "list")
 
 RESULTS = ("mtow_kg", "oew_kg", "block_fuel_kg", "total_fuel_kg", "tofl_m", "span_m")
 """The numbers recorded at every point (``cdadt run``'s summary plus the span), any of which ``--plot`` shows."""
+
+MAX_POINTS = 100_000
+"""The most points a sweep may have: each is a whole sizing mission, and the design is expanded
+(and its plan written) before the first one flies."""
+
+MAX_SEED = 2**32 - 1
+"""The largest Latin-hypercube seed (numpy's random generator takes 32 bits)."""
 
 
 @dataclass(frozen=True)
@@ -107,23 +118,35 @@ class SweepSettings:
         """
         if not self.bands:
             raise CaseError("a sweep needs at least one variable (sweep.vary or --vary NAME=LOW:HIGH:N)")
+        names = [band.name for band in self.bands]
+        repeated = sorted({name for name in names if names.count(name) > 1})
+        if repeated:
+            raise CaseError(f"{repeated[0]} is varied more than once; give each input one band")
         if self.design == "lhs":
             if self.samples is None:
                 raise CaseError("sweep.design 'lhs' needs sweep.samples (or --samples lhs:N)")
             for band in self.bands:
                 if band.lower is None or band.upper is None or band.values is not None:
                     raise CaseError(f"sweep.vary.{band.name}: a Latin hypercube samples lower..upper; give both")
+                if band.n is not None:
+                    raise CaseError(
+                        f"sweep.vary.{band.name}: n = {band.n} is a number of levels, which a Latin hypercube "
+                        f"does not have (it draws {self.samples} samples); give lower and upper only"
+                    )
+            count = self.samples
         else:
             if self.samples is not None or self.seed is not None:
                 raise CaseError(f"sweep.samples and sweep.seed are for design 'lhs', not {self.design!r}")
-            for band in self.bands:
-                band.levels()
+            count = math.prod(len(band.levels()) for band in self.bands)
         if self.design == "list":
             lengths = {band.name: len(band.values or ()) for band in self.bands}
             if any(band.values is None for band in self.bands) or len(set(lengths.values())) != 1:
                 raise CaseError(
                     f"sweep.design 'list' needs values lists of one length for every variable, got {lengths}"
                 )
+            count = next(iter(lengths.values()))
+        if count > MAX_POINTS:
+            raise CaseError(f"the sweep has {count:,} points, more than the {MAX_POINTS:,} a sweep may fly")
         return self
 
 
@@ -138,8 +161,8 @@ def parse_sweep(table: Any) -> SweepSettings:
     CaseError
         Naming the dotted key (``sweep.vary.ac|geom|wing|AR.n``) and what is allowed.
     """
-    table = _table("sweep", table)
-    _check_keys("sweep", table, ("design", "samples", "seed", "result", "record", "vary", "limits"))
+    table = require_table("sweep", table)
+    check_keys("sweep", table, ("design", "samples", "seed", "result", "record", "vary", "limits"))
     design = table.get("design", SweepSettings.design)
     if design not in DESIGNS:
         raise CaseError(f"sweep.design must be one of {', '.join(DESIGNS)}, got {design!r}")
@@ -149,16 +172,16 @@ def parse_sweep(table: Any) -> SweepSettings:
     record = table.get("record", SweepSettings.record)
     if not isinstance(record, str) or not record.strip():
         raise CaseError(f"sweep.record must be a file name, got {record!r}")
-    vary = _table("sweep.vary", table.get("vary", {}))
+    vary = require_table("sweep.vary", table.get("vary", {}))
     bands = tuple(_band(name, entry) for name, entry in vary.items())
-    limits_table = _table("sweep.limits", table.get("limits", {}))
-    _check_keys("sweep.limits", limits_table, ("tofl_m", "span_m"))
-    limits = SweepLimits(**{key: _positive(f"sweep.limits.{key}", value) for key, value in limits_table.items()})
+    limits_table = require_table("sweep.limits", table.get("limits", {}))
+    check_keys("sweep.limits", limits_table, ("tofl_m", "span_m"))
+    limits = SweepLimits(**{key: positive(f"sweep.limits.{key}", value) for key, value in limits_table.items()})
     return SweepSettings(
         design=design,
         bands=bands,
-        samples=None if "samples" not in table else _count("sweep.samples", table["samples"]),
-        seed=None if "seed" not in table else _seed("sweep.seed", table["seed"]),
+        samples=None if "samples" not in table else integer("sweep.samples", table["samples"], maximum=MAX_POINTS),
+        seed=None if "seed" not in table else check_seed("sweep.seed", table["seed"]),
         result=result,
         record=record,
         limits=limits,
@@ -184,11 +207,16 @@ def parse_vary(text: str) -> SweepBand:
     if not separator or len(parts) not in (2, 3):
         raise CaseError(f"--vary expects NAME=LOW:HIGH:N or NAME=LOW:HIGH, got {text!r}")
     entry: dict[str, Any] = {}
-    for key, part in zip(("lower", "upper", "n"), parts, strict=False):
+    for key, part in zip(("lower", "upper"), parts, strict=False):
         try:
-            entry[key] = int(part) if key == "n" else float(part)
+            entry[key] = float(part)
         except ValueError:
             raise CaseError(f"--vary {name.strip()}: {key} must be a number, got {part!r}") from None
+    if len(parts) == 3:
+        try:
+            entry["n"] = int(parts[2])
+        except ValueError:
+            raise CaseError(f"--vary {name.strip()}: N must be a whole number of levels, got {parts[2]!r}") from None
     return _band(name.strip(), entry, where="--vary ")
 
 
@@ -204,8 +232,10 @@ def with_command_line(
     changes: dict[str, Any] = {}
     if bands:
         changes["bands"] = tuple(bands)
+    if seed is not None:
+        check_seed("--seed", seed)
     if samples is not None:
-        changes.update(design="lhs", samples=samples, seed=seed)
+        changes.update(design="lhs", samples=integer("--samples lhs:N", samples, maximum=MAX_POINTS), seed=seed)
     elif seed is not None:
         raise CaseError("--seed is for a Latin hypercube: give --samples lhs:N too")
     if record is not None:
@@ -213,63 +243,43 @@ def with_command_line(
     return replace(settings, **changes)
 
 
+def check_seed(key: str, value: Any) -> int:
+    """Return ``value`` if it is a Latin-hypercube seed: an integer from 0 to :data:`MAX_SEED`."""
+    return integer(key, value, minimum=0, maximum=MAX_SEED)
+
+
 def _band(name: str, entry: Any, where: str = "sweep.vary.") -> SweepBand:
     key = f"{where}{name}"
     if name not in AIRCRAFT_INPUTS:
         raise CaseError(f"{key}: {name!r} is not an aircraft input; the inputs are: {', '.join(AIRCRAFT_INPUTS)}")
-    entry = _table(key, entry)
-    _check_keys(key, entry, ("lower", "upper", "n", "values", "units"))
-    units = entry.get("units", AIRCRAFT_INPUTS[name])
-    if units is not None and (not isinstance(units, str) or not units.strip()):
-        raise CaseError(f"{key}.units must be a unit string, got {units!r}")
+    entry = require_table(key, entry)
+    check_keys(key, entry, ("lower", "upper", "n", "values", "units"))
+    units = unit_string(f"{key}.units", entry.get("units", AIRCRAFT_INPUTS[name]))
     if "values" in entry:
         if any(bound in entry for bound in ("lower", "upper", "n")):
             raise CaseError(f"{key}: give values or lower/upper/n, not both")
         values = entry["values"]
         if not isinstance(values, list) or not values:
             raise CaseError(f"{key}.values must be a non-empty list of numbers, got {values!r}")
-        return SweepBand(name, units, values=tuple(_number(f"{key}.values", v) for v in values))
+        if len(values) > MAX_POINTS:
+            raise CaseError(f"{key}.values has {len(values):,} values, more than the {MAX_POINTS:,} a sweep may fly")
+        band = SweepBand(name, units, values=tuple(number(f"{key}.values", v) for v in values))
+        check_band(key, name, band.values, _stated(band), None)
+        return band
     if "lower" not in entry or "upper" not in entry:
         raise CaseError(f"{key} needs lower and upper (and n), or values")
-    lower, upper = _number(f"{key}.lower", entry["lower"]), _number(f"{key}.upper", entry["upper"])
+    lower, upper = number(f"{key}.lower", entry["lower"]), number(f"{key}.upper", entry["upper"])
     if not lower < upper:
         raise CaseError(f"{key}: lower must be below upper, got lower={lower!r}, upper={upper!r}")
-    n = None if "n" not in entry else _count(f"{key}.n", entry["n"])
-    return SweepBand(name, units, lower=lower, upper=upper, n=n)
+    n = None
+    if "n" in entry:
+        # Two levels at least: lower and upper are both flown (one value is a list: values = [x]).
+        n = integer(f"{key}.n", entry["n"], minimum=2, maximum=MAX_POINTS, why="lower and upper are both levels")
+    band = SweepBand(name, units, lower=lower, upper=upper, n=n)
+    check_band(key, name, (lower, upper), _stated(band), None)
+    return band
 
 
-def _check_keys(where: str, table: Mapping[str, Any], allowed: tuple[str, ...]) -> None:
-    for key in table:
-        if key not in allowed:
-            raise CaseError(f"unknown key {where}.{key!s}; allowed here: {', '.join(allowed)}")
-
-
-def _table(key: str, value: Any) -> Mapping[str, Any]:
-    if not isinstance(value, Mapping):
-        raise CaseError(f"{key} must be a table, got {value!r}")
-    return value
-
-
-def _number(key: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise CaseError(f"{key} must be a finite number, got {value!r}")
-    return float(value)
-
-
-def _positive(key: str, value: Any) -> float:
-    number = _number(key, value)
-    if number <= 0.0:
-        raise CaseError(f"{key} must be positive, got {number!r}")
-    return number
-
-
-def _count(key: str, value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-        raise CaseError(f"{key} must be a positive integer, got {value!r}")
-    return value
-
-
-def _seed(key: str, value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-        raise CaseError(f"{key} must be a non-negative integer, got {value!r}")
-    return value
+def _stated(band: SweepBand) -> str | None:
+    """Return the band's units as a case states them: ``None`` for the analysis's own."""
+    return None if band.units == AIRCRAFT_INPUTS[band.name] else band.units
