@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import re
 import subprocess
 import sys
@@ -144,7 +145,10 @@ def test_cli_rejects_a_bad_case_with_exit_1_before_flying(tmp_path):
     )
     assert completed.returncode == 1
     assert "optimize.driver.optimizer must be one of SLSQP, trust-constr, got 'nope'" in completed.stderr
-    assert completed.stdout == "" and "stage 1/3" not in completed.stderr
+    document = json.loads(completed.stdout)  # under --json a refusal is still one document
+    assert document["success"] is False and document["baseline"] is None
+    assert "optimize.driver.optimizer must be one of" in document["error"]
+    assert "stage 1/3" not in completed.stderr
 
 
 def test_wing_span_component_has_exact_partials():

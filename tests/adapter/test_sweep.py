@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import sqlite3
+import sys
 
 import numpy as np
 import openmdao.api as om
@@ -295,7 +296,10 @@ def test_jobs_without_mpi_runs_serially_and_says_so(monkeypatch, capsys):
 
     real = importlib.util.find_spec
     monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "mpi4py" else real(name, *a))
-    assert sweep_command._relaunch(4) is None
+    from cdadt.cli._mpi_launch import launch
+    from cdadt.cli._output import Output
+
+    assert launch(4, ["sweep"], Output(sys.stdout, False), sweep_command.say) is None
     assert (
         "--jobs 4: MPI is not installed (pip install 'cdadt[mpi]'), so the sweep runs serially"
         in capsys.readouterr().err

@@ -67,7 +67,7 @@ def test_check_parabolic_polar_json_passes_with_the_documented_shape():
     completed = cdadt("parabolic_polar", "--json")
     assert completed.returncode == 0, completed.stdout + completed.stderr
     document = json.loads(completed.stdout)
-    assert set(document) == {"checks_run", "models"}
+    assert set(document) == {"checks_run", "models", "error"} and document["error"] is None
     (model,) = document["models"]
     assert set(model) == {"model", "distribution", "passed", "checks"}
     assert (model["model"], model["distribution"], model["passed"]) == ("parabolic_polar", "cdadt-polar", True)
@@ -153,4 +153,4 @@ def test_only_runs_the_named_checks_and_refuses_unknown_ids():
     assert "worst errors of the derivative checks" in table.stdout
     assert "parabolic_polar  gradient_accuracy" in table.stdout and "1e-05" in table.stdout
     wrong = cdadt("--only", "gradient_acuracy")
-    assert wrong.returncode == 2 and "no check is named 'gradient_acuracy'" in wrong.stderr
+    assert wrong.returncode == 1 and "no check is named 'gradient_acuracy'" in wrong.stderr

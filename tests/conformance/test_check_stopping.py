@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from cdadt.cli import build_parser
+from cdadt.cli import build_parser, main
 from cdadt.conformance.isolation import run_isolated
 
 # Models whose first evaluation writes the worker's pid and then hangs, as a slow model would.
@@ -116,11 +116,10 @@ def test_workers_stop_themselves_when_the_parent_is_killed(make_distribution, tm
 
 @pytest.mark.parametrize("text", ["0", "-5", "nan", "inf", "-inf", "soon"])
 def test_check_timeout_must_be_a_finite_positive_number(text, capsys):
-    with pytest.raises(SystemExit) as exit_info:
-        build_parser().parse_args(["check", f"--timeout={text}"])
-    assert exit_info.value.code == 2
-    err = capsys.readouterr().err
-    assert "--timeout" in err and repr(text) in err and "seconds" in err
+    # A refused value is the command's refusal (exit 1), not a malformed command line (2).
+    assert main(["check", "parabolic_polar", f"--timeout={text}"]) == 1
+    out, err = capsys.readouterr()
+    assert out == "" and "--timeout" in err and repr(text) in err and "seconds" in err
 
 
 def test_check_timeout_accepts_a_positive_number():

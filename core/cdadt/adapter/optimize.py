@@ -434,7 +434,8 @@ class OptimizationStudy(Study):
         ran = bool(evaluations)
         scipy_result = getattr(driver, "_scipy_optimize_result", None) if ran else None
         objective_units = OBJECTIVES[settings.objective]
-        initial_objective = _scalar(self.problem, response_path(settings.objective), objective_units)
+        # The baseline's objective, only if its mission converged: an unconverged iterate is not a number.
+        initial_objective = getattr(baseline, _SUMMARY[settings.objective]) if baseline.converged else math.nan
         if ran:
             initial_objective = evaluations[0].objective
         final_objective = math.nan if optimum is None else getattr(optimum, _SUMMARY[settings.objective])

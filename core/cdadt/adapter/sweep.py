@@ -33,6 +33,8 @@ import copy
 import json
 import math
 import os
+import re
+import shutil
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import asdict, dataclass, field, replace
@@ -44,7 +46,7 @@ import openmdao.api as om
 from openmdao.drivers.doe_generators import DOEGenerator
 from openmdao.utils.units import convert_units
 
-from cdadt.adapter.study import OpenMDAOUnits, Study, check_units
+from cdadt.adapter.study import OpenMDAOUnits, Study, check_units, resolve_model
 from cdadt.cases import Case, CaseError, parse_case
 from cdadt.cases.sweep import RESULTS, SweepBand, SweepLimits, SweepSettings
 from cdadt.cases.validation import check_band
@@ -54,6 +56,7 @@ __all__ = [
     "PointResult",
     "SweepOutcome",
     "SweepPlan",
+    "check_record",
     "design_points",
     "fly_point",
     "read_points",
@@ -66,6 +69,7 @@ POINT = "point"
 
 _UNITS = {"mtow_kg": "kg", "oew_kg": "kg", "block_fuel_kg": "kg", "total_fuel_kg": "kg", "tofl_m": "m", "span_m": "m"}
 _PLAN = "plan.json"
+_SEGMENT = re.compile(r"segment-(\d+)\.rank-(\d+)\.db")
 Progress = Callable[[str], None]
 
 
@@ -139,7 +143,9 @@ class SweepPlan:
             If the case or the sweep settings cannot be flown.
         """
         plan = cls(table, source, settings.validated(), ())
-        check_units(plan.case())
+        case = plan.case()
+        resolve_model(case.model, source)  # an unknown model is the sweep's refusal, not every point's failure
+        check_units(case)
         _check_band_units(settings.bands, source)
         plan = replace(plan, points=tuple(design_points(plan.settings)))
         for index, point in enumerate(plan.points):
@@ -175,20 +181,43 @@ class SweepPlan:
 
     @classmethod
     def load(cls, path: Path) -> SweepPlan:
-        """Read a plan written by :meth:`save`."""
-        document = json.loads(path.read_text())
-        raw = document["settings"]
-        settings = SweepSettings(
-            **{
-                **raw,
-                "bands": tuple(
-                    SweepBand(**{**band, "values": None if band["values"] is None else tuple(band["values"])})
-                    for band in raw["bands"]
-                ),
-                "limits": SweepLimits(**raw["limits"]),
-            }
-        )
-        return cls(document["table"], document["source"], settings, tuple(document["points"]))
+        """Read a plan written by :meth:`save`.
+
+        Raises
+        ------
+        CaseError
+            Naming the file, when it is not a plan this module wrote (damaged, truncated, foreign).
+        """
+        try:
+            document = json.loads(path.read_text())
+            raw = document["settings"]
+            settings = SweepSettings(
+                **{
+                    **raw,
+                    "bands": tuple(
+                        SweepBand(**{**band, "values": None if band["values"] is None else tuple(band["values"])})
+                        for band in raw["bands"]
+                    ),
+                    "limits": SweepLimits(**raw["limits"]),
+                }
+            )
+            points = tuple({str(name): float(value) for name, value in point.items()} for point in document["points"])
+            plan = cls(document["table"], str(document["source"]), settings.validated(), points)
+            if any(set(point) != {band.name for band in settings.bands} for point in points):
+                raise ValueError("its points do not name the swept inputs")
+        except OSError as exc:
+            raise CaseError(f"the sweep plan {path} cannot be read: {exc.strerror or exc}") from None
+        except UnicodeDecodeError:
+            raise CaseError(
+                f"the sweep plan {path} is not a text file: it is damaged or not a cdadt sweep plan"
+            ) from None
+        except json.JSONDecodeError as exc:
+            raise CaseError(f"the sweep plan {path} is damaged (not JSON: {exc})") from None
+        except KeyError as exc:
+            raise CaseError(f"the sweep plan {path} is not a cdadt sweep plan: it has no {exc}") from None
+        except (TypeError, ValueError, AttributeError) as exc:
+            raise CaseError(f"the sweep plan {path} is damaged or not a cdadt sweep plan: {exc}") from None
+        return plan
 
 
 @dataclass(frozen=True)
@@ -379,19 +408,25 @@ def read_points(paths: Sequence[Path], bands: Sequence[SweepBand]) -> dict[int, 
             # Killed while the database was being created: nothing was finished in it.
             continue
         for recorded in cases:
-            outputs = recorded.outputs
-            point = round(float(outputs[POINT].item()))
-            if round(float(outputs["finished_point"].item())) != point or point in found:
-                continue
-            found[point] = PointResult(
-                point=point,
-                inputs={band.name: float(outputs[band.name].item()) for band in bands},
-                values={key: float(outputs[key].item()) for key in RESULTS},
-                converged=bool(outputs["converged"].item()),
-                wall_time_s=float(outputs["wall_time_s"].item()),
-                message=str(outputs["message"]),
-                diagnosis=str(outputs["diagnosis"]),
-            )
+            try:
+                outputs = recorded.outputs
+                point = round(float(outputs[POINT].item()))
+                if round(float(outputs["finished_point"].item())) != point or point in found:
+                    continue
+                found[point] = PointResult(
+                    point=point,
+                    inputs={band.name: float(outputs[band.name].item()) for band in bands},
+                    values={key: float(outputs[key].item()) for key in RESULTS},
+                    converged=bool(outputs["converged"].item()),
+                    wall_time_s=float(outputs["wall_time_s"].item()),
+                    message=str(outputs["message"]),
+                    diagnosis=str(outputs["diagnosis"]),
+                )
+            except (KeyError, AttributeError, TypeError, ValueError) as exc:
+                raise CaseError(
+                    f"{path} does not record this sweep's points ({type(exc).__name__}: {exc}): it belongs to "
+                    f"another sweep or is damaged; move it out of {path.parent} to resume"
+                ) from None
     return found
 
 
@@ -403,7 +438,9 @@ def parts_directory(record: Path) -> Path:
 def segment_files(record: Path) -> list[Path]:
     """Return the run segments' databases of a record, oldest first."""
     parts = parts_directory(record)
-    return sorted(parts.glob("segment-*.rank-*.db"), key=_segment_order) if parts.is_dir() else []
+    if not parts.is_dir():
+        return []
+    return sorted((path for path in parts.iterdir() if _SEGMENT.fullmatch(path.name)), key=_segment_order)
 
 
 def run_sweep(
@@ -432,6 +469,7 @@ def run_sweep(
         A new sweep over an existing record, or a resume without one.
     """
     say = progress or (lambda line: None)
+    new = plan is not None
     rank, size = (0, 1) if comm is None else (comm.rank, comm.size)
     start = time.perf_counter()
     shared = None
@@ -461,11 +499,17 @@ def run_sweep(
 
     if mine:
         segment_file = parts_directory(record) / f"segment-{segment}.rank-{rank}.db"
-        problem = _problem(bands, evaluate, _PendingPoints(plan.points, mine), segment_file, self_comm, clock.tick)
         try:
-            problem.run_driver()
-        finally:
-            problem.cleanup()
+            problem = _problem(bands, evaluate, _PendingPoints(plan.points, mine), segment_file, self_comm, clock.tick)
+            try:
+                problem.run_driver()
+            finally:
+                problem.cleanup()
+        except Exception:
+            if new and size == 1 and not read_points(segment_files(record), bands):
+                # A sweep that failed before its first point is no sweep to resume: leave nothing behind.
+                shutil.rmtree(parts_directory(record), ignore_errors=True)
+            raise
     if comm is not None:
         comm.barrier()
     if rank != 0:
@@ -485,23 +529,68 @@ def run_sweep(
     )
 
 
+def check_record(record: Path, *, resume: bool) -> SweepPlan | None:
+    """Refuse a record a new sweep cannot write, or one ``--resume`` cannot finish; return a resumed plan.
+
+    Raises
+    ------
+    CaseError
+        Naming the record and what is wrong: a sweep already there (a new sweep), no plan or a
+        damaged or foreign one (a resume), a directory, a file that is not a sweep's, a
+        directory that does not exist or cannot be written.
+    """
+    record = Path(record)
+    parts = parts_directory(record)
+    plan_file = parts / _PLAN
+    option = "--resume" if resume else "--record"
+    if record.is_dir():
+        raise CaseError(f"{option} {record} is a directory; give the record's file name")
+    if resume:
+        if not plan_file.is_file():
+            raise CaseError(
+                f"--resume {record}: no sweep plan at {plan_file}; was the sweep started with --record {record}?"
+            )
+        try:
+            return SweepPlan.load(plan_file)
+        except CaseError as exc:
+            raise CaseError(f"--resume {record}: {exc}") from None
+    if plan_file.exists():
+        raise CaseError(
+            f"{record} already has a sweep: finish it with --resume {record}, or remove {record} and {parts}"
+        )
+    if record.exists() or record.is_symlink():
+        kind = "a regular file" if record.is_file() else "not a regular file (a device, FIFO or socket)"
+        raise CaseError(
+            f"--record {record} exists and is {kind} without a sweep plan beside it ({plan_file}): "
+            "not a sweep record; give another --record"
+        )
+    if parts.exists():
+        raise CaseError(
+            f"--record {record}: {parts} exists but holds no sweep plan; remove it or give another --record"
+        )
+    folder = record.parent
+    if not folder.is_dir():
+        raise CaseError(f"--record {record}: the directory {str(folder)!r} does not exist")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise CaseError(f"--record {record} cannot be written (permission denied in {str(folder)!r})")
+    return None
+
+
 def _prepare(record: Path, plan: SweepPlan | None) -> tuple[SweepPlan, set[int], int]:
     """On rank 0: write or read the plan, find the recorded points and the next segment number."""
     parts = parts_directory(record)
     plan_file = parts / _PLAN
     if plan is None:
-        if not plan_file.is_file():
-            raise CaseError(
-                f"--resume {record}: no sweep plan at {plan_file}; was the sweep started with --record {record}?"
-            )
-        plan = SweepPlan.load(plan_file)
+        plan = check_record(record, resume=True)
+        assert plan is not None
     else:
-        if plan_file.exists() or record.exists():
-            raise CaseError(
-                f"{record} already has a sweep: finish it with --resume {record}, or remove {record} and {parts}"
-            )
+        check_record(record, resume=False)
         parts.mkdir(parents=True)
-        plan.save(plan_file)
+        try:
+            plan.save(plan_file)
+        except BaseException:
+            shutil.rmtree(parts, ignore_errors=True)  # a plan half written is no sweep to resume
+            raise
     segments = segment_files(record)
     done = set(read_points(segments, plan.settings.bands))
     segment = 1 + max((_segment_order(path)[0] for path in segments), default=-1)
@@ -566,8 +655,8 @@ def _duration(seconds: float) -> str:
 
 def _segment_order(path: Path) -> tuple[int, int]:
     # segment-K.rank-R.db
-    segment, rank = path.name.removesuffix(".db").split(".")
-    return int(segment.removeprefix("segment-")), int(rank.removeprefix("rank-"))
+    segment, rank = _SEGMENT.fullmatch(path.name).groups()  # type: ignore[union-attr]
+    return int(segment), int(rank)
 
 
 def world_communicator() -> Any:

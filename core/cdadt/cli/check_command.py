@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from typing import IO, Any
+
+from cdadt.cli._output import checked
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -30,16 +31,26 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "--only",
         nargs="+",
         metavar="ID",
-        type=_check_ids,
+        type=checked("--only", _check_ids),
         help="run only these checks (ids from --list, also comma-separated); put model names before it",
     )
     parser.add_argument("--json", action="store_true", help="print the results as one JSON object")
     parser.add_argument("--strict", action="store_true", help="treat warnings as failures")
-    parser.add_argument("--jobs", type=_positive_int, default=1, metavar="N", help="models checked at once (default 1)")
     parser.add_argument(
-        "--timeout", type=_seconds, default=3600.0, metavar="SECONDS", help="per model, before it is stopped (3600)"
+        "--jobs",
+        type=checked("--jobs", _positive_int),
+        default=1,
+        metavar="N",
+        help="models checked at once (default 1)",
     )
-    parser.set_defaults(func=run)
+    parser.add_argument(
+        "--timeout",
+        type=checked("--timeout", _seconds),
+        default=3600.0,
+        metavar="SECONDS",
+        help="per model, before it is stopped (3600)",
+    )
+    parser.set_defaults(func=run, refusal=refusal)
 
 
 def _check_ids(text: str) -> list[str]:
@@ -55,7 +66,10 @@ def _check_ids(text: str) -> list[str]:
 
 
 def _positive_int(text: str) -> int:
-    value = int(text)
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
     return value
@@ -115,10 +129,11 @@ def run(args: argparse.Namespace) -> int:
     from cdadt.conformance.suite import all_checks, check_description, check_id, check_ids
 
     if args.list:
-        return _list(args.json, [(check_id(check), check_description(check)) for check in all_checks()])
+        return _list(args.output, [(check_id(check), check_description(check)) for check in all_checks()])
     only = None if args.only is None else [name for group in args.only for name in group]
     selected = check_ids() if only is None else tuple(name for name in check_ids() if name in only)
-    targets = discover(args.models)
+    names, refused = _model_names(args.models)
+    targets = [*discover(names), *refused] if names or not refused else refused
     if not targets:
         print("cdadt: no loads models are installed, so there is nothing to check", file=sys.stderr)
         return 1
@@ -133,8 +148,9 @@ def run(args: argparse.Namespace) -> int:
         document = {
             "checks_run": sum(len(run.results) for run in runs),
             "models": [run.as_dict(args.strict) for run in runs],
+            "error": None,
         }
-        print(json.dumps(document, indent=2))
+        args.output.document(document, indent=2)
         return 0 if passed else 1
 
     statuses = ("passed", "failed", "warning", "skipped", "error")
@@ -177,10 +193,33 @@ def run(args: argparse.Namespace) -> int:
     return 0 if passed else 1
 
 
-def _list(as_json: bool, checks: list[tuple[str, str]]) -> int:
+def refusal(args: argparse.Namespace, error: str) -> dict[str, Any]:
+    """Return the JSON document of a check that could not start or finish: no results, the error."""
+    return {"checks_run": None, "models": None, "error": error}
+
+
+def _model_names(names: list[str]) -> tuple[list[str], list[Any]]:
+    """Split the MODEL arguments into names to look up and targets refused as a model name (``a++b``).
+
+    Each is read as a case's ``[model]`` name is (:func:`cdadt.cases.model_choice`), so a name
+    ``cdadt run --model`` refuses is refused here with the same words, as that model's failure.
+    """
+    from cdadt.cases import CaseError, model_choice
+    from cdadt.conformance.isolation import Target
+
+    kept, refused = [], []
+    for name in dict.fromkeys(names):
+        try:
+            kept.append(model_choice(name).name)
+        except CaseError as exc:
+            refused.append(Target(name, "", None, str(exc)))
+    return kept, refused
+
+
+def _list(output: Any, checks: list[tuple[str, str]]) -> int:
     """Print every check id and its one-line description (or a JSON list of them)."""
-    if as_json:
-        print(json.dumps([{"check": name, "description": text} for name, text in checks], indent=2))
+    if output.as_json:
+        output.document([{"check": name, "description": text} for name, text in checks], indent=2)
         return 0
     width = max(len(name) for name, _ in checks)
     for name, text in checks:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
 
@@ -21,7 +20,7 @@ def run(args: argparse.Namespace) -> int:
 
     records = installed_models()
     if args.json:
-        print(json.dumps([record.as_dict() for record in records], indent=2))
+        args.output.document([record.as_dict() for record in records], indent=2)
     elif not records:
         print("no loads models are installed (pip install cdadt-polar, for one)")
     else:

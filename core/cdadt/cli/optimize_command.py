@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import json
 import math
 import sys
 import warnings
@@ -53,14 +52,21 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "--record", metavar="FILE", help="record every driver iteration to FILE (OpenMDAO SqliteRecorder)"
     )
     parser.add_argument("--verbose", action="store_true", help="show the Newton solver's iterations on stderr")
-    parser.set_defaults(func=run)
+    parser.set_defaults(func=run, refusal=refusal)
 
 
 def run(args: argparse.Namespace) -> int:
-    """Validate the case, fly the baseline, optimize, report; return the exit status."""
-    from cdadt.cases import load_case, optimize_case_path
+    """Validate the case and the output paths, fly the baseline, optimize, report; return the exit status."""
+    from cdadt.cases import optimize_case_path
+    from cdadt.cli._case_arguments import load_from_arguments
+    from cdadt.cli._paths import check_distinct, output_file, plot_file
 
-    case = load_case(args.case or optimize_case_path(), model=args.model, settings=args.settings)
+    loaded = load_from_arguments(args, default=optimize_case_path())
+    case = loaded.case
+    # Refuse an unwritable output now, not after the whole optimization.
+    plot = None if args.plot is None else plot_file("--plot", args.plot)
+    record = None if args.record is None else output_file("--record", args.record).resolve()
+    check_distinct([("CASE", loaded.source), ("--plot", plot), ("--record", record)])
 
     def progress(line: str) -> None:
         print(f"cdadt: {line}", file=sys.stderr, flush=True)
@@ -69,30 +75,31 @@ def run(args: argparse.Namespace) -> int:
         progress(_progress_line(evaluation, objective))
 
     objective = case.optimize.objective if case.optimize is not None else ""
-    warnings.filterwarnings("ignore", category=FutureWarning, module=r"scipy\.sparse")
-    # Every Newton solve is in the optimization iteration by design; OpenMDAO's note says so.
-    warnings.filterwarnings("ignore", message="The top level group has a nonlinear solver")
-    with contextlib.redirect_stdout(sys.stderr):
+    with contextlib.redirect_stdout(sys.stderr), warnings.catch_warnings():
+        warnings.filterwarnings("ignore", category=FutureWarning, module=r"scipy\.sparse")
+        # Every Newton solve is in the optimization iteration by design; OpenMDAO's note says so.
+        warnings.filterwarnings("ignore", message="The top level group has a nonlinear solver")
         from cdadt.adapter.engine_surrogate import prepare_engine_surrogate
         from cdadt.adapter.optimize import OptimizationStudy
 
+        # An absolute record path: OpenMDAO puts a relative one under the problem's output directory.
         study = OptimizationStudy(
-            case, progress=progress, on_evaluation=iteration, record=args.record, iprint=2 if args.verbose else -1
+            case, progress=progress, on_evaluation=iteration, record=record, iprint=2 if args.verbose else -1
         )
         prepare_engine_surrogate(progress)  # a first run trains it: one line instead of its optimizer's log
         result = study.optimize()
         for line in result.optimum.envelope_warnings if result.optimum is not None else ():
             progress(f"warning: the optimum is outside {result.model}'s envelope: {line}")
-        if args.record and result.baseline.converged:
+        if record is not None and result.baseline.converged:
             progress(f"recorded {result.mission_evaluations} driver iterations to {args.record}")
-        if args.plot and result.evaluations:
+        if plot is not None and result.evaluations:
             from cdadt.adapter.optimize_plot import plot_optimization
 
-            plot_optimization(result, args.plot, title=case.title or None)
-            progress(f"wrote {args.plot}")
+            plot_optimization(result, plot, title=case.title or None)
+            progress(f"wrote {plot}")
 
     if args.json:
-        print(json.dumps(_json_safe(result.as_dict()), allow_nan=False))
+        args.output.document({**result.as_dict(), "error": None})
     else:
         print(summary(result))
     if not result.baseline.converged:
@@ -104,23 +111,41 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+REFUSAL_KEYS = (
+    "model",
+    "optimizer",
+    "success",
+    "message",
+    "iterations",
+    "mission_evaluations",
+    "failed_evaluations",
+    "gradient_evaluations",
+    "objective",
+    "design",
+    "constraints",
+    "kkt_residual",
+    "kkt_relative",
+    "failed_design",
+    "baseline",
+    "optimum",
+    "wall_time_s",
+)
+"""The keys of ``cdadt optimize --json``'s document (:meth:`OptimizationResult.as_dict`), and ``error``."""
+
+
+def refusal(args: argparse.Namespace, error: str) -> dict[str, Any]:
+    """Return the JSON document of an optimization that could not start or finish: no results, the error."""
+    document: dict[str, Any] = dict.fromkeys(REFUSAL_KEYS)
+    document.update(model=args.model, success=False, error=error)
+    return document
+
+
 def _progress_line(evaluation: Evaluation, objective: str) -> str:
     head = f"evaluation {evaluation.number:3d}  iteration {evaluation.iteration:3d}"
     if evaluation.failure is not None:
         return f"{head}  FAILED, backing off: {evaluation.failure}"
     where = f" ({evaluation.worst_constraint})" if evaluation.worst_constraint else ""
     return f"{head}  {objective} {evaluation.objective:,.3f}  worst violation {evaluation.worst_violation:.2e}{where}"
-
-
-def _json_safe(value: Any) -> Any:
-    # NaN is not JSON; null says "no number" in JSON's terms.
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {key: _json_safe(item) for key, item in value.items()}
-    if isinstance(value, list | tuple):
-        return [_json_safe(item) for item in value]
-    return value
 
 
 def _number(value: float | None) -> str:

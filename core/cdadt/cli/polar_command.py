@@ -10,11 +10,12 @@ evaluated, 1 otherwise (the others are still shown).
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import sys
 from typing import Any
+
+from cdadt.cli._output import checked
 
 CL_GRID = tuple(round(0.1 * i, 1) for i in range(11))
 """Lift coefficients the polars are evaluated at."""
@@ -42,17 +43,35 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         metavar="S,AR,SWEEP,TAPER",
         help="area [m^2], aspect ratio, quarter-chord sweep [deg] and taper ratio (default: the B738 case's wing)",
     )
-    parser.add_argument("--mach", type=float, metavar="M", help="Mach number (default: the B738 case's cruise Mach)")
+    parser.add_argument(
+        "--mach",
+        type=checked("--mach", _number),
+        metavar="M",
+        help="Mach number (default: the B738 case's cruise Mach)",
+    )
     parser.add_argument(
         "--e",
         dest="span_efficiency",
-        type=float,
+        type=checked("--e", _number),
         metavar="E",
         help="span efficiency offered to models that take it as an input (default: the B738 case's)",
     )
     parser.add_argument("--plot", metavar="FILE", help="also draw CD and e against CL to FILE (.png, .pdf, .svg)")
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
-    parser.set_defaults(func=run)
+    parser.set_defaults(func=run, refusal=refusal)
+
+
+def _number(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+
+
+def refusal(args: argparse.Namespace, error: str) -> dict[str, Any]:
+    """Return the JSON document of a polar that could not be evaluated: no wing, no models, the error."""
+    keys = ("wing", "mach", "altitude_m", "dynamic_pressure_pa", "span_efficiency_input", "CD0", "CL", "models")
+    return {**dict.fromkeys(keys), "error": error}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -83,7 +102,7 @@ def run(args: argparse.Namespace) -> int:
     results = {name: _evaluate(get_model(name), planform, condition, span_efficiency) for name in names}
 
     if args.json:
-        print(json.dumps(_document(planform, condition, span_efficiency, results), indent=2))
+        args.output.document({**_document(planform, condition, span_efficiency, results), "error": None}, indent=2)
     else:
         _print_table(planform, mach, altitude, span_efficiency, results)
     for name, result in results.items():

@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import json
-import math
 import sys
 import warnings
 from typing import TYPE_CHECKING, Any, TextIO
@@ -40,32 +38,26 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of the summary")
     parser.add_argument("--plot", metavar="FILE", help="write the mission profile (altitude, Mach, CL, drag) to FILE")
     parser.add_argument("--verbose", action="store_true", help="show the Newton solver's iterations on stderr")
-    parser.set_defaults(func=run)
+    parser.set_defaults(func=run, refusal=refusal)
 
 
 def run(args: argparse.Namespace) -> int:
     """Validate the case, fly it, report; return the exit status.
 
-    Under ``--json`` a case that cannot be run still prints its one JSON document (results
-    ``null``, ``error`` the reason) before the error propagates to the usual one-line message
-    and exit status 1.
+    Under ``--json`` a case that cannot be run still gets its one JSON document (results
+    ``null``, ``error`` the reason, see :func:`refusal`), printed by :func:`cdadt.cli.main`.
     """
     # OpenMDAO and OpenConcept print to stdout (solver iterations, surrogate training notes,
     # even on import): everything but the result goes to stderr.
     stdout = sys.stdout
     with contextlib.redirect_stdout(sys.stderr):
-        try:
-            return _run(args, stdout)
-        except Exception as exc:  # an interrupt prints nothing on stdout (exit 130, see cdadt.cli)
-            if args.json:
-                print(json.dumps(_refusal(args, exc), allow_nan=False), file=stdout, flush=True)
-            raise
+        return _run(args, stdout)
 
 
 def _run(args: argparse.Namespace, stdout: TextIO) -> int:
-    from cdadt.cases import load_case
+    from cdadt.cli._case_arguments import load_from_arguments
 
-    case = load_case(args.case, model=args.model, settings=args.settings)
+    case = load_from_arguments(args).case
     plot_path = None
     if args.plot:
         # Refuse an unwritable path or an unknown format now, not after the whole mission.
@@ -76,22 +68,23 @@ def _run(args: argparse.Namespace, stdout: TextIO) -> int:
     def progress(line: str) -> None:
         print(f"cdadt: {line}", file=sys.stderr, flush=True)
 
-    # SciPy's FutureWarning about an OpenMDAO internal is noise to a user of this command.
-    warnings.filterwarnings("ignore", category=FutureWarning, module=r"scipy\.sparse")
     from cdadt.adapter import Study
 
-    study = Study(case, progress=progress, iprint=2 if args.verbose else -1)
-    from cdadt.adapter.engine_surrogate import prepare_engine_surrogate
+    with warnings.catch_warnings():
+        # SciPy's FutureWarning about an OpenMDAO internal is noise to a user of this command.
+        warnings.filterwarnings("ignore", category=FutureWarning, module=r"scipy\.sparse")
+        study = Study(case, progress=progress, iprint=2 if args.verbose else -1)
+        from cdadt.adapter.engine_surrogate import prepare_engine_surrogate
 
-    prepare_engine_surrogate(progress)  # a first run trains it: one line instead of its optimizer's log
-    result = study.run()
+        prepare_engine_surrogate(progress)  # a first run trains it: one line instead of its optimizer's log
+        result = study.run()
     if plot_path is not None:
         from cdadt.adapter.plot import plot_profile
 
         progress(f"wrote {plot_profile(result, plot_path, title=case.title or None)}")
 
     if args.json:
-        print(json.dumps({**_json_safe(result.as_dict()), "error": None}, allow_nan=False), file=stdout)
+        args.output.document({**result.as_dict(), "error": None})
     else:
         print(_summary(result), file=stdout)
     if not result.converged:
@@ -102,21 +95,13 @@ def _run(args: argparse.Namespace, stdout: TextIO) -> int:
     return 0
 
 
-def _refusal(args: argparse.Namespace, exc: Exception) -> dict[str, Any]:
+def refusal(args: argparse.Namespace, error: str) -> dict[str, Any]:
     """Return the JSON document of a run that could not start or finish: no results, the error."""
     from cdadt.adapter.study import StudyResult
 
     document: dict[str, Any] = dict.fromkeys(StudyResult.SUMMARY_KEYS)
-    document.update(model=args.model, converged=False, error=str(exc))
+    document.update(model=args.model, converged=False, error=error)
     return document
-
-
-def _json_safe(summary: dict[str, Any]) -> dict[str, Any]:
-    """Return ``summary`` with every non-finite number ``None``."""
-    # A diverged mission can leave NaN, which is not JSON; null says "no number" in JSON's terms.
-    return {
-        key: None if isinstance(value, float) and not math.isfinite(value) else value for key, value in summary.items()
-    }
 
 
 def _summary(result: StudyResult) -> str:

@@ -12,16 +12,16 @@ from __future__ import annotations
 import argparse
 import contextlib
 import csv
-import importlib.util
-import json
 import os
-import shutil
+import signal
 import sys
 import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from cdadt.cli._case_arguments import add_model_and_settings
+from cdadt.cli._mpi_launch import RANK0_STDOUT, available_cores, mpi_rank, under_mpi
+from cdadt.cli._output import checked
 
 if TYPE_CHECKING:
     from cdadt.adapter.sweep import SweepOutcome, SweepPlan
@@ -50,7 +50,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "replaces the case's [sweep.vary] (repeatable)",
     )
     parser.add_argument("--samples", metavar="lhs:N", help="a Latin hypercube of N points instead of a full factorial")
-    parser.add_argument("--seed", type=int, metavar="S", help="the Latin hypercube's random seed")
+    parser.add_argument(
+        "--seed", type=checked("--seed", _whole_number), metavar="S", help="the Latin hypercube's random seed"
+    )
     add_model_and_settings(parser, set_examples="'overrides.ac|geom|wing|taper=0.2', mission.num_nodes=5")
     parser.add_argument("--record", metavar="FILE", help="the OpenMDAO record to write (default: sweep.db)")
     parser.add_argument(
@@ -60,15 +62,27 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--plot", metavar="FILE", help="draw the result over the first two swept inputs to FILE")
     parser.add_argument("--result", metavar="NAME", help="what --plot shows (default: the case's, block_fuel_kg)")
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
-    parser.add_argument("--jobs", type=_positive_int, default=1, metavar="N", help="run on N MPI ranks via mpiexec")
-    parser.set_defaults(func=run)
+    parser.add_argument(
+        "--jobs", type=checked("--jobs", _positive_int), default=1, metavar="N", help="run on N MPI ranks via mpiexec"
+    )
+    parser.set_defaults(func=run, refusal=refusal)
 
 
 def _positive_int(text: str) -> int:
-    value = int(text)
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
     return value
+
+
+def _whole_number(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
 
 
 def say(line: str) -> None:
@@ -77,22 +91,38 @@ def say(line: str) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Plan or resume the sweep, fly it, report on rank 0; return the exit status."""
-    if args.jobs > 1 and not _under_mpi():
-        relaunched = _relaunch(args.jobs)
-        if relaunched is not None:
-            return relaunched
+    """Check everything, plan or resume the sweep, fly it, report on rank 0; return the exit status."""
+    if under_mpi():
+        if mpi_rank() != 0:
+            args.output.silent = True  # one document, rank 0's
+        elif os.environ.get(RANK0_STDOUT):
+            # Started by --jobs: the parent process prints what rank 0 writes here.
+            args.output.stream = open(os.environ[RANK0_STDOUT], "w", buffering=1)
     if args.resume:
         given = [flag for flag, value in _design_options(args) if value]
         if given:
             from cdadt.cases import CaseError
 
             raise CaseError(f"--resume flies the recorded plan unchanged; it takes no {', '.join(given)}")
-    warnings.filterwarnings("ignore", category=FutureWarning, module=r"scipy\.sparse")
-    # OpenMDAO and OpenConcept print to stdout (an import-time hint, recorder notes): keep it for --json.
-    with contextlib.redirect_stdout(sys.stderr):
-        plan = None if args.resume else _plan(args)
-        record = Path(args.resume or args.record or plan.settings.record)
+    # OpenMDAO and OpenConcept print to stdout (an import-time hint, recorder notes): keep it for the result.
+    with contextlib.redirect_stdout(sys.stderr), warnings.catch_warnings():
+        warnings.filterwarnings("ignore", category=FutureWarning, module=r"scipy\.sparse")
+        # Everything is judged here, once, before mpiexec starts N interpreters or a point flies.
+        plan, record, csv_path, plot_path, points = _checked(args)
+        if args.jobs > 1 and not under_mpi():
+            cores = available_cores()
+            if args.jobs > cores:
+                raise ValueError(
+                    f"--jobs {args.jobs}: this machine gives this process {cores} core(s); each rank flies whole "
+                    f"missions, so use at most --jobs {cores}"
+                )
+            if args.jobs > points:
+                say(f"--jobs {args.jobs}: the sweep has {points} point(s), so {args.jobs - points} rank(s) will idle")
+            from cdadt.cli._mpi_launch import launch
+
+            launched = launch(args.jobs, _without_jobs(args.argv), args.output, say)
+            if launched is not None:
+                return launched
         from cdadt.adapter.sweep import run_sweep, world_communicator
 
         comm = world_communicator()
@@ -104,7 +134,7 @@ def run(args: argparse.Namespace) -> int:
         try:
             outcome = run_sweep(record, plan, comm=comm, progress=say)
             if outcome is not None:
-                _outputs(args, outcome)
+                _outputs(args, outcome, csv_path, plot_path)
         except BaseException as exc:
             from cdadt.cases import CaseError
 
@@ -112,12 +142,49 @@ def run(args: argparse.Namespace) -> int:
             if comm is not None and comm.size > 1 and not isinstance(exc, SystemExit | CaseError):
                 # The other ranks may be waiting for this one: take the whole run down.
                 print(f"cdadt: error on rank {comm.rank}: {exc!r}", file=sys.stderr, flush=True)
-                comm.Abort(130 if isinstance(exc, KeyboardInterrupt) else 1)
+                comm.Abort(_abort_status(exc))
             raise
     if outcome is None:
         return 0
     _report(args, outcome)
     return 0
+
+
+def _abort_status(exc: BaseException) -> int:
+    """Return the exit status of a rank that takes the run down: 130/143 for a signal, 1 for an error."""
+    from cdadt._interrupts import Terminated, exit_status
+
+    if isinstance(exc, KeyboardInterrupt):
+        return exit_status(signal.SIGINT)
+    if isinstance(exc, Terminated):
+        return exit_status(exc.signum)
+    return 1
+
+
+def refusal(args: argparse.Namespace, error: str) -> dict[str, object]:
+    """Return the JSON document of a sweep that could not start or finish: no results, the error."""
+    document: dict[str, object] = dict.fromkeys(JSON_KEYS)
+    document.update(complete=False, error=error)
+    return document
+
+
+JSON_KEYS = (
+    "record",
+    "design",
+    "variables",
+    "points",
+    "recorded",
+    "computed",
+    "converged",
+    "failed",
+    "feasible",
+    "complete",
+    "ranks",
+    "limits",
+    "wall_time_s",
+    "results",
+)
+"""The keys of ``cdadt sweep --json``'s document, and ``error``."""
 
 
 def _design_options(args: argparse.Namespace) -> list[tuple[str, object]]:
@@ -132,20 +199,45 @@ def _design_options(args: argparse.Namespace) -> list[tuple[str, object]]:
     ]
 
 
+def _checked(args: argparse.Namespace) -> tuple[SweepPlan | None, Path, Path | None, Path | None, int]:
+    """Return the plan (``None`` to resume), the record, the checked --csv and --plot paths and the points.
+
+    The record is judged on rank 0 only (the others would see rank 0's plan being written); the
+    number of points is 0 on the other ranks.
+    """
+    from cdadt.adapter.sweep import check_record
+    from cdadt.cli._paths import check_distinct, output_file, plot_file
+
+    plan = None if args.resume else _plan(args)
+    record = Path(args.resume or args.record or plan.settings.record)
+    plan_source, points = None, 0
+    if not under_mpi() or mpi_rank() == 0:
+        resumed = check_record(record, resume=bool(args.resume))
+        flown = plan if plan is not None else resumed
+        assert flown is not None
+        plan_source, points = flown.source, len(flown.points)
+    csv_path = None if args.csv is None else output_file("--csv", args.csv)
+    plot_path = None if args.plot is None else plot_file("--plot", args.plot)
+    if args.result is not None and args.resume:
+        _check_result(args.result)
+    check_distinct(
+        [
+            ("CASE", plan_source if plan_source and Path(plan_source).exists() else None),
+            ("--record" if not args.resume else "--resume", record),
+            ("--csv", csv_path),
+            ("--plot", plot_path),
+        ]
+    )
+    return plan, record, csv_path, plot_path, points
+
+
 def _plan(args: argparse.Namespace) -> SweepPlan:
     from cdadt.adapter.sweep import SweepPlan
-    from cdadt.cases import CaseError, apply_settings, default_case_path, parse_case, read_case_table
+    from cdadt.cases import CaseError
     from cdadt.cases.sweep import SweepSettings, parse_vary, with_command_line
+    from cdadt.cli._case_arguments import load_from_arguments
 
-    source = str(default_case_path() if args.case is None else args.case)
-    table = read_case_table(args.case)
-    if args.model is not None:
-        table.setdefault("model", {})["name"] = args.model
-    try:
-        apply_settings(table, args.settings)
-    except CaseError as exc:
-        raise CaseError(f"{source}: {exc}") from None
-    case = parse_case(table, source)
+    loaded = load_from_arguments(args)
     samples = None
     if args.samples is not None:
         kind, _, count = args.samples.partition(":")
@@ -153,7 +245,7 @@ def _plan(args: argparse.Namespace) -> SweepPlan:
             raise CaseError(f"--samples expects lhs:N with N a positive integer, got {args.samples!r}")
         samples = int(count)
     settings = with_command_line(
-        case.sweep or SweepSettings(),
+        loaded.case.sweep or SweepSettings(),
         bands=[parse_vary(text) for text in args.vary],
         samples=samples,
         seed=args.seed,
@@ -162,29 +254,37 @@ def _plan(args: argparse.Namespace) -> SweepPlan:
     if args.result is not None:
         from dataclasses import replace
 
-        from cdadt.cases.sweep import RESULTS
-
-        if args.result not in RESULTS:
-            raise CaseError(f"--result must be one of {', '.join(RESULTS)}, got {args.result!r}")
-        settings = replace(settings, result=args.result)
-    return SweepPlan.create(table, source, settings)
+        settings = replace(settings, result=_check_result(args.result))
+    return SweepPlan.create(loaded.table, loaded.source, settings)
 
 
-def _outputs(args: argparse.Namespace, outcome: SweepOutcome) -> None:
+def _check_result(result: str) -> str:
+    from cdadt.cases import CaseError
+    from cdadt.cases.sweep import RESULTS
+
+    if result not in RESULTS:
+        raise CaseError(f"--result must be one of {', '.join(RESULTS)}, got {result!r}")
+    return result
+
+
+def _outputs(args: argparse.Namespace, outcome: SweepOutcome, csv_path: Path | None, plot_path: Path | None) -> None:
     limits = outcome.plan.settings.limits
-    if args.csv:
+    if csv_path is not None:
         rows = [result.as_dict(limits) for result in outcome.results]
-        with open(args.csv, "w", newline="") as stream:
-            writer = csv.DictWriter(stream, fieldnames=list(rows[0]) if rows else ["point"])
-            writer.writeheader()
-            writer.writerows(rows)
-        say(f"wrote {args.csv}")
-    if args.plot:
+        try:
+            with open(csv_path, "w", newline="") as stream:
+                writer = csv.DictWriter(stream, fieldnames=list(rows[0]) if rows else ["point"])
+                writer.writeheader()
+                writer.writerows(rows)
+        except OSError as exc:
+            raise OSError(f"--csv {args.csv!r} cannot be written: {exc.strerror or exc}") from None
+        say(f"wrote {csv_path}")
+    if plot_path is not None:
         from cdadt.adapter.sweep_plot import plot_sweep
 
         result = args.result or outcome.plan.settings.result
-        plot_sweep(outcome, args.plot, result=result)
-        say(f"wrote {args.plot}")
+        plot_sweep(outcome, plot_path, result=result)
+        say(f"wrote {plot_path}")
 
 
 def _report(args: argparse.Namespace, outcome: SweepOutcome) -> None:
@@ -192,7 +292,7 @@ def _report(args: argparse.Namespace, outcome: SweepOutcome) -> None:
     results = outcome.results
     failed = [result for result in results if not result.converged]
     if args.json:
-        document = {
+        document: dict[str, object] = {
             "record": str(outcome.record),
             "design": settings.design,
             "variables": [{"name": band.name, "units": band.units} for band in settings.bands],
@@ -207,8 +307,9 @@ def _report(args: argparse.Namespace, outcome: SweepOutcome) -> None:
             "limits": {"tofl_m": settings.limits.tofl_m, "span_m": settings.limits.span_m},
             "wall_time_s": outcome.wall_time_s,
             "results": [result.as_dict(settings.limits) for result in results],
+            "error": None,
         }
-        print(json.dumps(document, allow_nan=False), flush=True)
+        args.output.document(document)
     else:
         from cdadt.cli._table import format_table
 
@@ -226,12 +327,14 @@ def _report(args: argparse.Namespace, outcome: SweepOutcome) -> None:
             for result in results
         ]
         headers = ("point", *names, "block fuel kg", "MTOW kg", "TOFL m", "span m", "feasible")
-        print(format_table(headers, rows), flush=True)
+        stream = args.output.stream
+        print(format_table(headers, rows), file=stream, flush=True)
         print(
             f"\n{len(results)} of {len(outcome.plan.points)} points recorded, {len(failed)} failed; "
-            f"{outcome.computed} flown now on {outcome.ranks} rank(s) in {outcome.wall_time_s:.1f} s"
+            f"{outcome.computed} flown now on {outcome.ranks} rank(s) in {outcome.wall_time_s:.1f} s",
+            file=stream,
+            flush=True,
         )
-    sys.stdout.flush()  # before MPI_Finalize at exit: mpiexec may stop forwarding after it
     say(f"record: {outcome.record} (om.CaseReader opens it; run segments in {outcome.record}.parts)")
     for result in failed:
         say(f"point {result.point} failed: {result.message}")
@@ -239,31 +342,6 @@ def _report(args: argparse.Namespace, outcome: SweepOutcome) -> None:
 
 def _kg(value: float) -> str:
     return "-" if value != value else f"{value:,.1f}"
-
-
-def _under_mpi() -> bool:
-    # The launchers' environment (MPICH/Hydra's PMI, Open MPI's, Slurm's PMIx) before importing mpi4py.
-    return any(key in os.environ for key in ("PMI_SIZE", "PMI_RANK", "OMPI_COMM_WORLD_SIZE", "PMIX_RANK"))
-
-
-def _relaunch(jobs: int) -> int | None:
-    """Replace this process by ``mpiexec -n jobs`` running the same command; ``None`` if MPI is absent."""
-    launcher = Path(sys.executable).parent / "mpiexec"
-    launcher = str(launcher) if launcher.exists() else shutil.which("mpiexec")
-    if launcher is None or importlib.util.find_spec("mpi4py") is None:
-        say(f"--jobs {jobs}: MPI is not installed (pip install 'cdadt[mpi]'), so the sweep runs serially")
-        return None
-    argv = _without_jobs(sys.argv[1:])
-    command = [launcher, "-n", str(jobs), sys.executable, "-m", "cdadt", *argv]
-    say(f"starting {' '.join(command)}")
-    sys.stderr.flush()
-    sys.stdout.flush()
-    # One core per rank: BLAS threads of N ranks would otherwise compete for the same cores.
-    environment = dict(os.environ)
-    for variable in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-        environment.setdefault(variable, "1")
-    os.execve(launcher, command, environment)
-    return 1  # not reached
 
 
 def _without_jobs(argv: list[str]) -> list[str]:
