@@ -110,15 +110,29 @@ def test_an_increment_that_under_declares_fails_the_composite_sparsity_check():
     assert run_check(compose(PolarLoads, KornWaveLoads), check_sparsity).status == "passed"
 
 
-@pytest.mark.parametrize("order", list(itertools.permutations((PolarLoads, KornWaveLoads, ViscousLiftLoads))))
-def test_three_parts_give_the_same_drag_in_any_order(order):
+@pytest.mark.parametrize("order", list(itertools.permutations((KornWaveLoads, ViscousLiftLoads))))
+def test_the_increments_give_the_same_drag_in_any_order(order):
     wing = next(panel_wings()).planform
     condition = panel_condition()
     reference, reference_gradients = evaluate(compose(PolarLoads, KornWaveLoads, ViscousLiftLoads), wing, condition)
-    coefficients, gradients = evaluate(compose(*order), wing, condition)
+    coefficients, gradients = evaluate(compose(PolarLoads, *order), wing, condition)
     np.testing.assert_allclose(coefficients.CD, reference.CD, rtol=1e-14, atol=0.0)
     for name, value in reference_gradients.items():
         np.testing.assert_allclose(gradients[name], value, rtol=1e-13, atol=1e-17, err_msg=name)
+
+
+@pytest.mark.parametrize(
+    "order",
+    [
+        order
+        for order in itertools.permutations((PolarLoads, KornWaveLoads, ViscousLiftLoads))
+        if order[0] is not PolarLoads
+    ],
+)
+def test_a_complete_model_after_the_base_is_refused_by_name(order):
+    # Its whole drag, induced drag included, would be counted on top of the base's.
+    with pytest.raises(LoadsError, match="'parabolic_polar' is a complete model .*, not an increment"):
+        compose(*order)
 
 
 def test_each_part_gets_its_own_workspace_and_a_foreign_one_is_refused():

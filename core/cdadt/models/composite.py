@@ -29,7 +29,7 @@ from cdadt.models.loads import AerodynamicLoads, FlightCondition
 from cdadt.models.planform import Planform
 from cdadt.models.validation import finite_vector, per_point
 
-__all__ = ["SEPARATOR", "CompositeLoads", "CompositeWorkspace", "compose"]
+__all__ = ["INCREMENT", "SEPARATOR", "CompositeLoads", "CompositeWorkspace", "compose"]
 
 SEPARATOR = "+"
 """Joins the parts' names into a composite's ``model_name``: ``vortex_lattice+korn_wave``.
@@ -39,6 +39,15 @@ can always be split back into its parts.
 """
 
 _ORDER = AerodynamicLoads.GRADIENT_NAMES + AerodynamicLoads.OPTIONAL_GRADIENT_NAMES
+
+INCREMENT = "increment"
+"""The ``ROLE`` of a model whose drag is CD0 plus a term to add to a base's (a buildup's increment);
+any other model is ``"complete"`` (the default) and can only be a base."""
+
+
+def _role(model: type[AerodynamicLoads]) -> str:
+    # Read with a default, so that a model written before ROLE existed is a complete model.
+    return str(getattr(model, "ROLE", "complete"))
 
 
 @dataclass(frozen=True)
@@ -171,8 +180,9 @@ def compose(base: type[AerodynamicLoads], *increments: type[AerodynamicLoads]) -
     base : type[AerodynamicLoads]
         Lift, moments and the base drag; already ``configured()`` with its options.
     *increments : type[AerodynamicLoads]
-        Models of the form CD0 + a term, each already configured. A composite among the parts
-        is flattened into its own parts. With none, ``base`` itself is returned.
+        Models of the form CD0 + a term (``ROLE = "increment"``), each already configured. A
+        composite among the parts is flattened into its own parts. With none, ``base`` itself
+        is returned.
 
     Returns
     -------
@@ -182,7 +192,8 @@ def compose(base: type[AerodynamicLoads], *increments: type[AerodynamicLoads]) -
     Raises
     ------
     LoadsError
-        If a part is not a valid model (its problems are named) or a model appears twice.
+        If a part is not a valid model (its problems are named), a model appears twice, or a
+        complete model (``ROLE`` not ``"increment"``) follows the base.
 
     Examples
     --------
@@ -202,6 +213,7 @@ def compose(base: type[AerodynamicLoads], *increments: type[AerodynamicLoads]) -
     ...         return {**zeros, "CD0": 1 + 0 * condition.CL}
     >>> class Doubled(Parasite):
     ...     model_name = "doubled"
+    ...     ROLE = "increment"
     ...     def coefficients(self, condition, planform):
     ...         return AeroCoefficients(CL=condition.CL, CD=2 * self.cd0 + 0 * condition.CL)
     ...     def drag_gradients(self, condition, planform):
@@ -226,6 +238,14 @@ def compose(base: type[AerodynamicLoads], *increments: type[AerodynamicLoads]) -
     repeated = sorted({name for name in names if names.count(name) > 1})
     if repeated:
         raise LoadsError(f"{repeated[0]!r} appears more than once in {joined!r}; each model may be added once")
+    for part in parts[1:]:
+        if _role(part) != INCREMENT:
+            # A complete model's drag holds the induced drag the base already gives: added, it counts twice.
+            raise LoadsError(
+                f"{part.model_name!r} is a complete model (ROLE {_role(part)!r}), not an increment: added to "
+                f"{names[0]!r} in {joined!r}, its induced drag would be counted on top of the base's; only "
+                f"models with ROLE = {INCREMENT!r} can follow the base"
+            )
     if len(parts) == 1:
         return parts[0]
     declared = {name for part in parts for name in part.DRAG_DEPENDS_ON}
