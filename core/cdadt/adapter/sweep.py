@@ -208,9 +208,7 @@ class SweepPlan:
         except OSError as exc:
             raise CaseError(f"the sweep plan {path} cannot be read: {exc.strerror or exc}") from None
         except UnicodeDecodeError:
-            raise CaseError(
-                f"the sweep plan {path} is not a text file: it is damaged or not a cdadt sweep plan"
-            ) from None
+            raise CaseError(f"the sweep plan {path} is not text: it is damaged or not a cdadt sweep plan") from None
         except json.JSONDecodeError as exc:
             raise CaseError(f"the sweep plan {path} is damaged (not JSON: {exc})") from None
         except KeyError as exc:
@@ -540,11 +538,11 @@ def check_record(record: Path, *, resume: bool) -> SweepPlan | None:
         directory that does not exist or cannot be written.
     """
     record = Path(record)
+    option = "--resume" if resume else "--record"
+    if record.is_dir() or record.name in ("", ".", ".."):
+        raise CaseError(f"{option} {record} is a directory; give the record's file name")
     parts = parts_directory(record)
     plan_file = parts / _PLAN
-    option = "--resume" if resume else "--record"
-    if record.is_dir():
-        raise CaseError(f"{option} {record} is a directory; give the record's file name")
     if resume:
         if not plan_file.is_file():
             raise CaseError(

@@ -1,0 +1,94 @@
+"""``cdadt optimize`` under bad input: every refusal named, exit 1, one JSON document, nothing flown."""
+
+from __future__ import annotations
+
+import pytest
+
+from tests.cli.conftest import assert_refused
+
+WING = "ac|geom|wing"
+
+REFUSALS = [
+    # driver settings SciPy cannot take
+    (["--set", "optimize.driver.maxiter=2147483648"], "optimize.driver.maxiter must be an integer from 1 to 10000"),
+    (["--set", "optimize.driver.maxiter=99999999999999999999"], "optimize.driver.maxiter must be an integer"),
+    (["--set", "optimize.driver.tol=nan"], "optimize.driver.tol must be finite"),
+    # design bands beyond the input's physical range: the optimizer evaluates the bounds
+    (
+        ["--set", f'optimize.design.{WING}|c4sweep={{lower=-200, upper=35, units="deg"}}'],
+        f"optimize.design.{WING}|c4sweep must be in (-90, 90), got -200.0 deg",
+    ),
+    (["--set", "optimize.design.ac|aero|polar|e={lower=0.7, upper=5}"], "ac|aero|polar|e must be in (0, 1.5], got 5.0"),
+    (
+        ["--set", f'optimize.design.{WING}|S_ref={{lower=-10, upper=2000, units="ft**2"}}'],
+        "must be positive, got -0.9290304 m**2, from -10.0 ft**2",
+    ),
+    (["--set", f"optimize.design.{WING}|taper={{lower=0, upper=0.5}}"], f"{WING}|taper must be in (0, 1]"),
+    # the model: a complete model as an increment, a contradiction, an unknown name, a nested increment
+    (["--model", "parabolic_polar+vortex_lattice"], "'vortex_lattice' is a complete model"),
+    (["--model", "vortex_lattice", "--set", "model.name=parabolic_polar"], "--model vortex_lattice contradicts"),
+    (["--model", "nope"], "no installed loads model is named 'nope'"),
+    (
+        ["--set", 'model.add=[{name="korn_wave", add=[{name="viscous_lift"}]}]'],
+        "model.add[0].add: an increment has no increments of its own",
+    ),
+    # output paths, judged before the baseline flies
+    (["--record", "no-such-dir/opt.sql"], "--record 'no-such-dir/opt.sql': the directory 'no-such-dir' does not exist"),
+    (["--record", "."], "--record '.' is a directory"),
+    (["--record", "/dev/null"], "--record '/dev/null' exists and is not a regular file"),
+    (["--plot", "wing.xyz"], "--plot 'wing.xyz': unknown figure format 'xyz'"),
+    (["--plot", "same.png", "--record", "same.png"], "is the file --plot names too"),
+    # a case without [optimize]
+    (["core-b738"], "the case has no [optimize] section"),
+]
+
+
+@pytest.mark.parametrize(("args", "message"), REFUSALS, ids=[message for _, message in REFUSALS])
+@pytest.mark.parametrize("as_json", [True, False], ids=["json", "table"])
+def test_refused_before_the_baseline_flies(cdadt, args, message, as_json):
+    from cdadt.cases import default_case_path
+
+    args = [str(default_case_path()) if arg == "core-b738" else arg for arg in args]
+    completed = cdadt("optimize", *args, *(["--json"] if as_json else []))
+    assert_refused(completed, message, as_json=as_json)
+    if as_json:
+        document = completed.document()
+        assert document["success"] is False and document["baseline"] is None and document["objective"] is None
+
+
+def test_record_is_refused_when_it_is_the_case_file(cdadt, tmp_path):
+    from cdadt.cases import optimize_case_path
+
+    case = tmp_path / "wing.toml"
+    case.write_text(optimize_case_path().read_text())
+    completed = cdadt("optimize", str(case), "--record", str(case), "--json")
+    assert_refused(completed, "is the file CASE names too", as_json=True)
+    assert case.read_text() == optimize_case_path().read_text()  # the case is not overwritten
+
+
+@pytest.mark.parametrize(
+    ("setup", "message"),
+    [
+        (lambda path: path.mkdir(), "is a directory; give a TOML file"),
+        (lambda path: path.write_bytes(b"title = '" + b"x" * (1 << 20) + b"'\n"), "is larger than 1024 KiB"),
+        (lambda path: path.write_text("x = " + "[" * 5000 + "]" * 5000 + "\n"), "nests tables or arrays too deeply"),
+        (lambda path: path.write_text("a = [[[[[[[[[[[[[[[[[[[[1]]]]]]]]]]]]]]]]]]]]\n"), "too deeply (at most 16"),
+        (lambda path: __import__("os").mkfifo(path), "is not a regular file (a device, FIFO or socket)"),
+    ],
+    ids=["directory", "one megabyte", "5000 deep", "20 deep", "fifo"],
+)
+def test_a_case_file_that_is_not_a_case_is_refused_at_once(cdadt, tmp_path, setup, message):
+    path = tmp_path / "case.toml"
+    setup(path)
+    completed = cdadt("optimize", str(path), "--json")
+    assert_refused(completed, message, as_json=True)
+
+
+def test_a_device_as_the_case_is_refused_without_reading_it(cdadt):
+    assert_refused(cdadt("optimize", "/dev/zero", "--json"), "is not a regular file", as_json=True)
+
+
+def test_a_malformed_command_line_is_a_usage_error_with_its_document(cdadt):
+    completed = cdadt("optimize", "--bogus", "--json")
+    assert completed.status == 2 and "unrecognized arguments: --bogus" in completed.err
+    assert "unrecognized arguments" in completed.document()["error"]
