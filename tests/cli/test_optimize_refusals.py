@@ -92,3 +92,32 @@ def test_a_malformed_command_line_is_a_usage_error_with_its_document(cdadt):
     completed = cdadt("optimize", "--bogus", "--json")
     assert completed.status == 2 and "unrecognized arguments: --bogus" in completed.err
     assert "unrecognized arguments" in completed.document()["error"]
+
+
+@pytest.fixture
+def baseline_fails(monkeypatch):
+    """The baseline's mission set up but reported unconverged, its last iterate's numbers beside it."""
+    from cdadt.adapter.study import Study, StudyResult
+
+    def run(self):
+        self.setup()
+        return StudyResult(self.model.model_name, 1e-6, 4e4, 15929.7, 1.8e4, 1500.0, False, 0.1, "did not converge")
+
+    monkeypatch.setattr(Study, "run", run)
+
+
+@pytest.mark.parametrize("as_json", [True, False], ids=["json", "table"])
+def test_an_unconverged_baseline_shows_no_number_as_a_result(cdadt, baseline_fails, as_json):
+    completed = cdadt("optimize", "--set", "mission.num_nodes=3", *(["--json"] if as_json else []))
+    assert completed.status == 3, completed.err
+    if as_json:
+        document = completed.document()
+        assert document["objective"]["initial"] is None and document["objective"]["final"] is None
+        assert document["baseline"]["converged"] is False and document["baseline"]["block_fuel_kg"] is None
+        assert document["success"] is False and document["error"] is None
+    else:
+        assert "15,929.7" not in completed.out and "1e-06" not in completed.out and "nan" not in completed.out
+        rows = dict(
+            line.split(maxsplit=1) for line in completed.out.splitlines() if line.startswith(("converged", "KKT"))
+        )
+        assert rows == {"converged": "NO", "KKT": "residual          -"}

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -156,4 +157,5 @@ def test_ctrl_c_stops_a_vortex_lattice_run_at_every_stage():
         err = "".join(seen) + err
         assert status == 130, f"interrupted at {moment!r}: exit {status}\n{err}"
         assert "cdadt: interrupted" in err and seconds < 6.0
-        assert out == ""
+        document = json.loads(out)  # --json: one document, whatever happens
+        assert document["error"] == "interrupted by SIGINT" and document["converged"] is False

@@ -217,7 +217,12 @@ def summary(result: OptimizationResult) -> str:
         ("iterations", str(result.iterations)),
         ("mission evaluations", f"{result.mission_evaluations} ({result.failed_evaluations} failed)"),
         ("gradient evaluations", str(result.gradient_evaluations)),
-        ("KKT residual", f"{result.kkt_residual:.2e} (relative {result.kkt_relative:.2e})"),
+        (
+            "KKT residual",
+            f"{result.kkt_residual:.2e} (relative {result.kkt_relative:.2e})"
+            if math.isfinite(result.kkt_residual)
+            else "-",
+        ),
         ("converged", "yes" if result.success else "NO"),
         ("wall time", f"{result.wall_time_s:.1f} s"),
     ]
