@@ -121,3 +121,16 @@ def test_an_unconverged_baseline_shows_no_number_as_a_result(cdadt, baseline_fai
             line.split(maxsplit=1) for line in completed.out.splitlines() if line.startswith(("converged", "KKT"))
         )
         assert rows == {"converged": "NO", "KKT": "residual          -"}
+
+
+def test_the_record_is_written_where_it_says_and_no_output_directory_is_left(cdadt, tmp_path, monkeypatch):
+    from cdadt.adapter.study import Study, StudyResult
+
+    def run(self):  # set up and start the driver's recorder, fly nothing
+        self.setup().final_setup()
+        return StudyResult(self.model.model_name, 1.0, 1.0, 1.0, 1.0, 1.0, False, 0.1, "did not converge")
+
+    monkeypatch.setattr(Study, "run", run)
+    completed = cdadt("optimize", "--set", "mission.num_nodes=3", "--record", "opt.sql")
+    assert completed.status == 3, completed.err
+    assert sorted(path.name for path in tmp_path.iterdir()) == ["opt.sql"]
