@@ -250,7 +250,7 @@ def _table(header: tuple[str, ...], rows: list[tuple[str, ...]], widths: str) ->
 def case_reference(section: str) -> list[str]:
     """Return the reStructuredText table of one section of a case file."""
     from cdadt.cases import AIRCRAFT_INPUTS, PHASES, MissionProfile, ModelChoice, SolverSettings
-    from cdadt.cases.case import default_case_path, read_case_table
+    from cdadt.cases.files import default_case_path, read_case_table
 
     if section == "top-level":
         actual = ["title", "model", "mission", "solver", "aircraft", "overrides", "optimize", "sweep"]
