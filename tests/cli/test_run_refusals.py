@@ -21,6 +21,11 @@ from tests.cli.conftest import assert_refused
         (None, ["--set", "solver.maxiter=2147483648"], "solver.maxiter must be an integer from 1 to 1000"),
         (None, ["--set", "mission.range_nmi=1e400"], "mission.range_nmi must be finite, got inf"),
         (None, ["--set", "x=" + "[" * 3000 + "]" * 3000], "--set value nests tables or arrays too deeply"),
+        (None, ["--plot", "/dev/null"], "--plot '/dev/null' exists and is not a regular file"),
+        (None, ["--model", "korn_wave"], "'korn_wave' is an increment (ROLE 'increment')"),
+        (None, ["--model", "viscous_lift+korn_wave"], "'viscous_lift' is an increment"),
+        (None, ["--set", "mission.cruise_altitude_ft=1e6"], "mission.cruise_altitude_ft must be at most 65,616 ft"),
+        ("empty name", [], "the case file name is empty"),
     ],
     ids=[
         "device",
@@ -32,6 +37,11 @@ from tests.cli.conftest import assert_refused
         "huge maxiter",
         "infinite range",
         "deep --set",
+        "plot to a device",
+        "an increment alone",
+        "an increment as the base",
+        "above the atmosphere",
+        "empty case name",
     ],
 )
 def test_refused_before_the_mission(cdadt, tmp_path, case, args, message):
@@ -42,5 +52,14 @@ def test_refused_before_the_mission(cdadt, tmp_path, case, args, message):
         path.write_text('model = "vortex_lattice"\n')
     elif case == "nested-add":
         path.write_text('[[model.add]]\nname = "korn_wave"\n[[model.add.add]]\nname = "viscous_lift"\n')
-    where = [] if case is None else ["/dev/zero" if case == "/dev/zero" else str(path)]
+    where = [] if case is None else [{"/dev/zero": "/dev/zero", "empty name": ""}.get(case, str(path))]
     assert_refused(cdadt("run", *where, *args, "--json"), message, as_json=True)
+
+
+def test_a_byte_order_mark_before_the_first_key_is_read_as_the_editor_meant(tmp_path):
+    from cdadt.cases import load_case
+
+    path = tmp_path / "case.toml"
+    path.write_text("\ufefftitle = 'saved on Windows'\n[mission]\nnum_nodes = 3\n", encoding="utf-8")
+    case = load_case(path)
+    assert case.title == "saved on Windows" and case.mission.num_nodes == 3

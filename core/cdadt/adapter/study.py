@@ -35,6 +35,7 @@ from cdadt.adapter.linesearch import BacktrackOnAnalysisError
 from cdadt.cases import PHASES, Case, CaseError, ModelChoice, Quantity, load_case
 from cdadt.cases.validation import check_case_units
 from cdadt.models import AerodynamicLoads, CompositeLoads, LoadsError
+from cdadt.models.composite import INCREMENT
 from cdadt.models.envelope import outside_envelope
 from cdadt.plugins import PluginError, compose_installed
 
@@ -135,15 +136,23 @@ def resolve_model(choice: ModelChoice, source: str = "<case>") -> type[Aerodynam
     Raises
     ------
     CaseError
-        Naming ``model.name`` when no such model is installed (listing those that are), or
-        the option the model refuses.
+        Naming ``model.name`` when no such model is installed (listing those that are), the
+        option the model refuses, or an increment (``ROLE = "increment"``) named as the base.
     """
     try:
-        return compose_installed(choice.parts)
+        model = compose_installed(choice.parts)
     except PluginError as exc:
         raise CaseError(f"{source}: {'model' if choice.add else 'model.name'}: {exc}") from None
     except LoadsError as exc:
         raise CaseError(f"{source}: model: {exc}") from None
+    base = model.BASE if issubclass(model, CompositeLoads) else model
+    if getattr(base, "ROLE", "complete") == INCREMENT:
+        # An increment's drag is CD0 plus its own term: flown alone, the aircraft has no induced drag.
+        raise CaseError(
+            f"{source}: model.name: {base.model_name!r} is an increment (ROLE {INCREMENT!r}): it adds to a "
+            f"complete model's drag and cannot be flown as the base; e.g. --model parabolic_polar+{base.model_name}"
+        )
+    return model
 
 
 class OpenMDAOUnits:

@@ -62,6 +62,10 @@ MAX_NUM_NODES = 101
 """The most nodes per phase a case may fly: each node adds unknowns to all eleven phases of one
 Newton solve, and 101 already resolves every phase far beyond the shipped 11."""
 
+MAX_ALTITUDE_FT = 65_616.0
+"""The highest altitude a mission may fly, 20 km: where OpenConcept's 1976 standard atmosphere
+(troposphere, then the isothermal lower stratosphere) stops being the atmosphere."""
+
 MAX_SOLVER_ITERATIONS = 1000
 """The most Newton iterations a solve may take: a converging mission needs a few dozen, and each
 iteration of the full mission is a linear solve of every phase."""
@@ -286,6 +290,11 @@ def _mission(table: Mapping[str, Any]) -> MissionProfile:
         if value < 0.0 or (value == 0.0 and not allow_zero):
             bound = "not be negative" if allow_zero else "be positive"
             raise CaseError(f"mission.{name} must {bound}, got {value!r}")
+        if name.endswith("altitude_ft") and value > MAX_ALTITUDE_FT:
+            raise CaseError(
+                f"mission.{name} must be at most {MAX_ALTITUDE_FT:,.0f} ft, got {value!r} (OpenConcept's standard "
+                "atmosphere is the troposphere and the lower stratosphere, to 20 km)"
+            )
         values[name] = value
     phases = dict(defaults.phases)
     for phase in PHASES:

@@ -44,11 +44,14 @@ def read_case_table(path: str | Path | None = None) -> dict[str, Any]:
         larger than :data:`MAX_CASE_BYTES`, is not UTF-8 text, is not valid TOML or nests
         deeper than :data:`MAX_NESTING`.
     """
+    if path is not None and not str(path).strip():
+        raise CaseError(f"the case file name is empty, got {str(path)!r}")
     path = default_case_path() if path is None else Path(path)
     named = f"case file {str(path)!r}"
     data = _read_bytes(path, named)
     try:
-        text = data.decode("utf-8")
+        # utf-8-sig: an editor's byte-order mark before the first key is not a TOML error.
+        text = data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         raise CaseError(f"{named} is not a UTF-8 text file (byte {exc.start}): not TOML") from None
     try:

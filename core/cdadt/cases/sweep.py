@@ -236,6 +236,10 @@ def with_command_line(
         check_seed("--seed", seed)
     if samples is not None:
         changes.update(design="lhs", samples=integer("--samples lhs:N", samples, maximum=MAX_POINTS), seed=seed)
+        if not bands:
+            # The case's bands, written for its own design: their levels mean nothing to a Latin
+            # hypercube, which samples lower..upper. (An N given with --vary beside --samples is refused.)
+            changes["bands"] = tuple(replace(band, n=None) for band in settings.bands)
     elif seed is not None:
         raise CaseError("--seed is for a Latin hypercube: give --samples lhs:N too")
     if record is not None:

@@ -57,13 +57,15 @@ def run(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace, stdout: TextIO) -> int:
     from cdadt.cli._case_arguments import load_from_arguments
 
-    case = load_from_arguments(args).case
+    loaded = load_from_arguments(args)
+    case = loaded.case
     plot_path = None
     if args.plot:
-        # Refuse an unwritable path or an unknown format now, not after the whole mission.
-        from cdadt.adapter.plot import check_plot_path
+        # Refuse an unwritable path, a device or an unknown format now, not after the whole mission.
+        from cdadt.cli._paths import check_distinct, plot_file
 
-        plot_path = check_plot_path(args.plot)
+        plot_path = plot_file("--plot", args.plot)
+        check_distinct([("CASE", loaded.source), ("--plot", plot_path)])
 
     def progress(line: str) -> None:
         print(f"cdadt: {line}", file=sys.stderr, flush=True)
