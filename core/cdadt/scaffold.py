@@ -254,8 +254,12 @@ def scaffold_model(model_name: str, directory: Path | str | None = None) -> Path
     values = scaffold_names(model_name)
     distribution, package = values["distribution"], values["package"]
     target = Path(directory) if directory is not None else Path(distribution)
+    if target.exists() and not target.is_dir():
+        raise ValueError(f"{target} exists and is not a directory; choose a new directory for the model")
     if target.exists() and any(target.iterdir()):
         raise ValueError(f"{target} is not empty; choose a new directory for the model")
+    if not target.parent.is_dir():
+        raise ValueError(f"the directory {str(target.parent)!r} (where {target.name} would go) does not exist")
     values["cdadt_requirement"] = _cdadt_requirement()
     files = {
         "pyproject.toml": PYPROJECT,
@@ -265,8 +269,11 @@ def scaffold_model(model_name: str, directory: Path | str | None = None) -> Path
         f"{package}/loads.py": LOADS,
         "tests/test_conformance.py": TEST,
     }
-    for relative, template in files.items():
-        path = target / relative
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(template.substitute(values))
+    try:
+        for relative, template in files.items():
+            path = target / relative
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(template.substitute(values))
+    except OSError as exc:
+        raise ValueError(f"{target} cannot be written: {exc.strerror or exc}") from None
     return target

@@ -40,6 +40,11 @@ REFUSALS = [
     (["--plot", "same.png", "--record", "same.png"], "is the file --plot names too"),
     # a case without [optimize]
     (["core-b738"], "the case has no [optimize] section"),
+    # constraints no design can meet, and a scaling SLSQP cannot work with
+    (["--set", "optimize.constraints.tofl={upper=0}"], "optimize.constraints.tofl can never be met: tofl is positive"),
+    (["--set", "optimize.constraints.climb_throttle={upper=-1}"], "can never be met: a throttle is from 0.01 to 1.05"),
+    (["--set", "optimize.constraints.cruise_throttle={lower=2}"], "can never be met: a throttle is from 0.01"),
+    (["--set", "optimize.driver.objective_ref=1e-300"], "optimize.driver.objective_ref must be from 1 to 1e+09"),
 ]
 
 

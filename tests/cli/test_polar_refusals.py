@@ -20,6 +20,8 @@ REFUSALS = [
     (["--mach", "nan"], "--mach must be a finite number >= 0, got nan"),
     (["--e", "0"], "--e must be a finite number > 0, got 0.0"),
     (["--e", "inf"], "--e must be a finite number > 0, got inf"),
+    (["--e", "1e308"], "--e must be in (0, 1.5], got 1e+308"),
+    (["--mach", "1e308"], "--mach must be at most 5, got 1e+308"),
     (["--plot", "polar.txt"], "the file name must end in .png, .pdf or .svg"),
     (["--plot", "/nonexistent/dir/polar.png"], "cannot write to '/nonexistent/dir'"),
     (["nope"], "no installed loads model is named 'nope'"),

@@ -67,6 +67,8 @@ REFUSALS = [
     (["--resume", "missing.db"], "--resume missing.db: no sweep plan at missing.db.parts/plan.json"),
     (["--resume", "s.db", "--vary", TWO], "--resume flies the recorded plan unchanged; it takes no --vary"),
     (["--jobs", "100000", "--vary", TWO], "--jobs 100000: this machine gives this process"),
+    (["--vary", "=8:10:3"], "--vary expects NAME=LOW:HIGH:N or NAME=LOW:HIGH, got '=8:10:3'"),
+    (["--vary", "ac|propulsion|num_engines=2:3:3"], "sweep point 1 (ac|propulsion|num_engines=2.5)"),
 ]
 
 
@@ -116,8 +118,15 @@ def test_a_file_that_is_not_a_sweep_record_is_named_as_such(cdadt, tmp_path):
             "is damaged or not a cdadt sweep plan",
         ),
         (b"\xff\xfe\x00", "is not text: it is damaged or not a cdadt sweep plan"),
+        (
+            '{"source": "x", "table": {"mission": {"num_nodes": 2}}, "points": [{"ac|geom|wing|AR": 9.0}], '
+            '"settings": {"design": "list", "bands": [{"name": "ac|geom|wing|AR", "units": null, "lower": null, '
+            '"upper": null, "n": null, "values": [9.0]}], "samples": null, "seed": null, "result": "mtow_kg", '
+            '"record": "s.db", "limits": {"tofl_m": 2000.0, "span_m": 36.0}}}',
+            "holds a case that cannot be flown: x: mission.num_nodes must be an odd integer",
+        ),
     ],
-    ids=["not json", "no settings", "a list", "bad points", "binary"],
+    ids=["not json", "no settings", "a list", "bad points", "binary", "an edited case"],
 )
 def test_resume_of_a_damaged_or_foreign_plan_names_the_record(cdadt, tmp_path, plan, message):
     parts = tmp_path / "s.db.parts"
@@ -167,3 +176,11 @@ def test_the_json_document_of_a_sweep_has_the_refusal_documents_keys(cdadt, fake
     assert completed.status == 0, completed.err
     assert list(completed.document()) == [*JSON_KEYS, "error"]
     assert json.loads(completed.out)["error"] is None
+
+
+def test_a_latin_hypercube_over_the_case_bands_samples_their_ranges(cdadt, fake_missions):
+    # The shipped case's bands are a full factorial's (n = 4); --samples makes them a box to sample.
+    completed = cdadt("sweep", "--samples", "lhs:3", "--seed", "0", "--json")
+    assert completed.status == 0, completed.err
+    document = completed.document()
+    assert document["design"] == "lhs" and document["points"] == 3

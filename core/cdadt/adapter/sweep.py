@@ -205,6 +205,9 @@ class SweepPlan:
             plan = cls(document["table"], str(document["source"]), settings.validated(), points)
             if any(set(point) != {band.name for band in settings.bands} for point in points):
                 raise ValueError("its points do not name the swept inputs")
+            plan.case()  # an edited plan whose case no longer validates is not flown point after point
+        except CaseError as exc:
+            raise CaseError(f"the sweep plan {path} holds a case that cannot be flown: {exc}") from None
         except OSError as exc:
             raise CaseError(f"the sweep plan {path} cannot be read: {exc.strerror or exc}") from None
         except UnicodeDecodeError:

@@ -181,13 +181,35 @@ def parse_optimize(table: Any) -> OptimizeSettings:
         key = f"optimize.constraints.{name}"
         if name not in CONSTRAINTS:
             raise CaseError(f"{key} is not a quantity that can be constrained; allowed: {', '.join(CONSTRAINTS)}")
-        constraints[name] = parse_band(key, entry, require="either")
+        constraints[name] = band = parse_band(key, entry, require="either")
+        _check_attainable(key, name, band)
     return OptimizeSettings(
         objective=objective,
         design=MappingProxyType(design),
         constraints=MappingProxyType(constraints),
         driver=_driver(table.get("driver", {})),
     )
+
+
+THROTTLE_RANGE = (0.01, 1.05)
+"""The throttle OpenConcept's steady-flight balance can take: a limit outside it is never met."""
+
+OBJECTIVE_REF_RANGE = (1.0, 1e9)
+"""The objective's reference magnitude (kg) the optimizer divides it by: outside this range the
+scaled objective is far from order one and SLSQP's line search fails."""
+
+
+def _check_attainable(key: str, name: str, band: Band) -> None:
+    """Refuse a constraint no design can meet: a positive quantity below zero, a throttle beyond its range."""
+    if name.endswith("_throttle"):
+        low, high = THROTTLE_RANGE
+        if (band.upper is not None and band.upper < low) or (band.lower is not None and band.lower > high):
+            raise CaseError(
+                f"{key} can never be met: a throttle is from {low:g} to {high:g} (OpenConcept's steady-flight "
+                f"balance), got lower={band.lower!r}, upper={band.upper!r}"
+            )
+    elif band.upper is not None and band.upper <= 0.0:
+        raise CaseError(f"{key} can never be met: {name} is positive, got upper={band.upper!r}")
 
 
 def _driver(table: Any) -> DriverSettings:
@@ -207,6 +229,12 @@ def _driver(table: Any) -> DriverSettings:
         name: positive(f"optimize.driver.{name}", table.get(name, getattr(defaults, name)))
         for name in ("tol", "objective_ref")
     }
+    low, high = OBJECTIVE_REF_RANGE
+    if not low <= positive_numbers["objective_ref"] <= high:
+        raise CaseError(
+            f"optimize.driver.objective_ref must be from {low:g} to {high:g} (the objective's magnitude in kg), "
+            f"got {positive_numbers['objective_ref']!r}"
+        )
     scaling = table.get("design_scaling", defaults.design_scaling)
     if scaling not in DESIGN_SCALINGS:
         raise CaseError(f"optimize.driver.design_scaling must be one of {', '.join(DESIGN_SCALINGS)}, got {scaling!r}")

@@ -204,7 +204,7 @@ def parse_vary(text: str) -> SweepBand:
     """
     name, separator, spec = text.partition("=")
     parts = spec.split(":")
-    if not separator or len(parts) not in (2, 3):
+    if not separator or len(parts) not in (2, 3) or not name.strip():
         raise CaseError(f"--vary expects NAME=LOW:HIGH:N or NAME=LOW:HIGH, got {text!r}")
     entry: dict[str, Any] = {}
     for key, part in zip(("lower", "upper"), parts, strict=False):

@@ -20,6 +20,10 @@ from cdadt.cli._output import checked
 CL_GRID = tuple(round(0.1 * i, 1) for i in range(11))
 """Lift coefficients the polars are evaluated at."""
 
+MAX_MACH = 5.0
+"""The highest Mach number offered to the models: beyond it the dynamic pressure of the ISA
+cruise point is no flight condition of an aircraft (and 1e308 overflows it)."""
+
 # ISA (troposphere and lower stratosphere), enough to turn the case's cruise EAS into Mach.
 _GAS_CONSTANT = 287.053  # J/(kg K)
 _GAMMA = 1.4
@@ -87,9 +91,16 @@ def run(args: argparse.Namespace) -> int:
     mach = defaults["mach"] if args.mach is None else args.mach
     if not (math.isfinite(mach) and mach >= 0.0):
         raise ValueError(f"--mach must be a finite number >= 0, got {mach}")
+    if mach > MAX_MACH:
+        raise ValueError(f"--mach must be at most {MAX_MACH:g}, got {mach:g} (no loads model here is hypersonic)")
     span_efficiency = defaults["span_efficiency"] if args.span_efficiency is None else args.span_efficiency
     if not (math.isfinite(span_efficiency) and span_efficiency > 0.0):
         raise ValueError(f"--e must be a finite number > 0, got {span_efficiency}")
+    from cdadt.cases.limits import AIRCRAFT_LIMITS
+
+    problem = AIRCRAFT_LIMITS["ac|aero|polar|e"].problem("--e", span_efficiency)
+    if problem:
+        raise ValueError(problem)
     altitude = defaults["altitude_m"]
     _, pressure = _atmosphere(altitude)
     condition = FlightCondition(
