@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import pytest
 
 from tests.cli.conftest import assert_refused
@@ -45,3 +47,10 @@ def test_an_option_without_its_value_is_a_usage_error_with_its_document(cdadt):
     completed = cdadt("polar", "--wing", "--json")
     assert completed.status == 2 and "argument --wing: expected one argument" in completed.err
     assert "expected one argument" in completed.document()["error"]
+
+
+def test_a_plot_path_that_is_a_fifo_is_refused_before_any_model_runs(cdadt, tmp_path):
+    os.mkfifo(tmp_path / "polar.png")
+    assert_refused(
+        cdadt("polar", "parabolic_polar", "--plot", "polar.png"), "exists and is not a regular file", as_json=False
+    )

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import os
 import signal
 import sys
 from collections.abc import Sequence
@@ -30,7 +31,7 @@ from cdadt.cli import (
     run_command,
     sweep_command,
 )
-from cdadt.cli._output import Output, refused_arguments
+from cdadt.cli._output import Output, StdoutError, refused_arguments
 
 SUBCOMMANDS = (
     models_command,
@@ -125,11 +126,27 @@ def _dispatch(args: argparse.Namespace) -> tuple[int, str | None]:
         if refused is not None:
             raise ValueError(refused)
         return int(args.func(args)), None
-    except Exception as exc:
+    except BrokenPipeError:
         if args.debug:
             raise
-        print(f"cdadt: error: {exc}", file=sys.stderr)
-        return 1, str(exc)
+        # The reader went away (`| head`): nothing more can be said there, or at exit.
+        with contextlib.suppress(OSError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), args.output.stream.fileno())
+        print("cdadt: standard output was closed before the result was written", file=sys.stderr)
+        args.output.printed = True
+        return 1, None
+    except StdoutError as exc:
+        args.output.printed = True  # no second document where the first could not go
+        return _failed(args, exc)
+    except Exception as exc:
+        return _failed(args, exc)
+
+
+def _failed(args: argparse.Namespace, exc: Exception) -> tuple[int, str | None]:
+    if args.debug:
+        raise exc
+    print(f"cdadt: error: {exc}", file=sys.stderr)
+    return 1, str(exc)
 
 
 def _refusal_document(args: argparse.Namespace, output: Output, error: str) -> None:

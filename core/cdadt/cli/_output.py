@@ -15,7 +15,7 @@ import math
 from collections.abc import Callable
 from typing import Any, TextIO
 
-__all__ = ["Output", "Refused", "checked", "json_safe", "refused_arguments"]
+__all__ = ["Output", "Refused", "StdoutError", "checked", "json_safe", "refused_arguments"]
 
 
 class Output:
@@ -47,7 +47,17 @@ class Output:
         if self.printed or self.silent:
             return
         self.printed = True
-        print(json.dumps(json_safe(document), indent=indent, allow_nan=False), file=self.stream, flush=True)
+        text = json.dumps(json_safe(document), indent=indent, allow_nan=False)
+        try:
+            print(text, file=self.stream, flush=True)
+        except BrokenPipeError:
+            raise
+        except OSError as exc:  # a full device: say that it was standard output that failed
+            raise StdoutError(exc.errno, f"the result cannot be written to standard output: {exc.strerror}") from None
+
+
+class StdoutError(OSError):
+    """Standard output could not take the result (a full device, an I/O error)."""
 
 
 def json_safe(value: Any) -> Any:

@@ -240,6 +240,8 @@ def _check_plot_target(path: str) -> None:
     suffix = os.path.splitext(path)[1].lower().lstrip(".")
     if suffix not in ("png", "pdf", "svg"):
         raise ValueError(f"--plot {path!r}: the file name must end in .png, .pdf or .svg")
+    if os.path.exists(path) and not os.path.isfile(path):
+        raise ValueError(f"--plot {path!r} exists and is not a regular file (a directory, device, FIFO or socket)")
     directory = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(directory) or not os.access(directory, os.W_OK):
         raise ValueError(f"--plot {path!r}: cannot write to {directory!r}")
