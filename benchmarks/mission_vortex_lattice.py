@@ -45,7 +45,9 @@ from openconcept.examples.B738_sizing import run_738_sizing_analysis
 from openconcept.mission import FullMissionWithReserve
 
 from cdadt.adapter import JetTransportAircraft, SizingMissionAnalysis, Study
-from cdadt.adapter.analysis import BLOCK_FUEL, MTOW, convergence_stages, set_stage, set_takeoff_guesses
+from cdadt.adapter.mission.analysis import BLOCK_FUEL, MTOW
+from cdadt.adapter.mission.engine_surrogate import install_engine_deck
+from cdadt.adapter.solve.stages import convergence_stages, set_stage, set_takeoff_guesses
 from cdadt.cases import load_case
 
 # The mesh of OpenConcept's B738_VLM_drag example (also VLMDragPolar's defaults).
@@ -204,6 +206,7 @@ def summary(problem: om.Problem) -> str:
 
 
 def main() -> None:
+    install_engine_deck()  # OpenConcept's reference flies cdadt's shipped CFM56 deck too
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3, help="timed missions of each (default 3)")
     parser.add_argument("--num-nodes", type=int, default=11, help="nodes per phase (default 11)")

@@ -1,6 +1,6 @@
 """``cdadt sweep`` without missions: the [sweep] section, the designs, the record and resuming.
 
-The point evaluation (:func:`cdadt.adapter.sweep.fly_point`) is replaced by a cheap deterministic
+The point evaluation (:func:`cdadt.adapter.drivers.sweep.fly_point`) is replaced by a cheap deterministic
 stand-in here, so the DOEDriver, the recorder, the resume logic and the plot run for real in
 milliseconds; ``test_sweep_mission.py`` flies real missions.
 """
@@ -15,9 +15,10 @@ import numpy as np
 import openmdao.api as om
 import pytest
 
-from cdadt.adapter import sweep as sweep_module
-from cdadt.adapter.sweep import PointResult, SweepPlan, design_points, read_points, run_sweep, segment_files
-from cdadt.adapter.sweep_plot import plot_sweep
+from cdadt.adapter.drivers import sweep as sweep_module
+from cdadt.adapter.drivers import sweep_plan as sweep_plan_module
+from cdadt.adapter.drivers.sweep import PointResult, SweepPlan, design_points, read_points, run_sweep, segment_files
+from cdadt.adapter.plots.sweep import plot_sweep
 from cdadt.cases import CaseError, Quantity, parse_case, read_case_table
 from cdadt.cases.sweep import RESULTS, SweepBand, SweepSettings, parse_sweep, parse_vary, with_command_line
 
@@ -136,7 +137,7 @@ def test_every_point_is_validated_as_a_case_before_anything_flies(monkeypatch):
         if case.overrides.get(S_REF) == Quantity(120.0, "m**2"):
             raise CaseError("overrides.ac|geom|wing|S_ref: refused")
 
-    monkeypatch.setattr(sweep_module, "check_units", check_units)
+    monkeypatch.setattr(sweep_plan_module, "check_units", check_units)
     with pytest.raises(CaseError, match=r"^sweep point 1 \(ac\|geom\|wing\|S_ref=120\): overrides.*: refused$"):
         plan_for(settings(vary={S_REF: {"values": [110.0, 120.0, 130.0]}}))
     assert checked == [None, Quantity(110.0, "m**2"), Quantity(120.0, "m**2")]
@@ -309,3 +310,33 @@ def test_jobs_without_mpi_runs_serially_and_says_so(monkeypatch, capsys):
         "--json",
         "x.toml",
     ]
+
+
+def test_axes_are_labelled_in_words_with_readable_units():
+    from cdadt.adapter.plots.sweep import input_label
+
+    assert input_label("ac|geom|wing|S_ref", "m**2") == "wing area S_ref (m²)"
+    assert input_label("ac|geom|wing|c4sweep", "deg") == "wing quarter-chord sweep Λ (°)"
+    assert input_label("ac|geom|wing|AR", None) == "wing aspect ratio AR"
+    assert input_label("ac|geom|fuselage|length", "ft") == "fuselage length (ft)"
+    assert input_label("ac|num_passengers_max", None) == "num passengers max"
+
+
+def test_an_infeasible_point_names_the_limit_it_lies_beyond(tmp_path, fake_missions):
+    from cdadt.cli.sweep_command import _feasibility
+
+    sweep = settings(
+        design="lhs", samples=12, seed=1, vary={S_REF: {"lower": 100, "upper": 150}, AR: {"lower": 8, "upper": 12}}
+    )
+    outcome = run_sweep(tmp_path / "limits.db", plan_for(sweep))
+    for result in outcome.results:
+        violated = result.violated(sweep.limits)
+        row = result.as_dict(sweep.limits)
+        assert row["violated"] == violated and row["feasible"] == (result.converged and not violated)
+        if not result.converged:
+            assert _feasibility(result, sweep.limits) == "FAILED" and violated == []
+        elif violated:
+            assert _feasibility(result, sweep.limits) == f"no ({', '.join(violated)} beyond limit)"
+            assert (result.values["tofl_m"] > sweep.limits.tofl_m) == ("TOFL" in violated)
+            assert (result.values["span_m"] > sweep.limits.span_m) == ("span" in violated)
+    assert any(result.violated(sweep.limits) for result in outcome.results)

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from cdadt.adapter.study import Study
+from cdadt.adapter.solve.study import Study
 from cdadt.cases import load, optimize_case_path
 from cdadt.conformance.isolation import discover
 from cdadt.plugins import get_model

@@ -25,7 +25,10 @@ REFUSALS = [
     ),
     (["--set", f"optimize.design.{WING}|taper={{lower=0, upper=0.5}}"], f"{WING}|taper must be in (0, 1]"),
     # the model: a complete model as an increment, a contradiction, an unknown name, a nested increment
-    (["--model", "parabolic_polar+vortex_lattice"], "'vortex_lattice' is a complete model"),
+    (
+        ["--model", "parabolic_polar+vortex_lattice"],
+        "vortex_lattice is a complete model, so it cannot be added to parabolic_polar",
+    ),
     (["--model", "vortex_lattice", "--set", "model.name=parabolic_polar"], "--model vortex_lattice contradicts"),
     (["--model", "nope"], "no installed loads model is named 'nope'"),
     (
@@ -102,7 +105,7 @@ def test_a_malformed_command_line_is_a_usage_error_with_its_document(cdadt):
 @pytest.fixture
 def baseline_fails(monkeypatch):
     """The baseline's mission set up but reported unconverged, its last iterate's numbers beside it."""
-    from cdadt.adapter.study import Study, StudyResult
+    from cdadt.adapter.solve.study import Study, StudyResult
 
     def run(self):
         self.setup()
@@ -129,7 +132,7 @@ def test_an_unconverged_baseline_shows_no_number_as_a_result(cdadt, baseline_fai
 
 
 def test_the_record_is_written_where_it_says_and_no_output_directory_is_left(cdadt, tmp_path, monkeypatch):
-    from cdadt.adapter.study import Study, StudyResult
+    from cdadt.adapter.solve.study import Study, StudyResult
 
     def run(self):  # set up and start the driver's recorder, fly nothing
         self.setup().final_setup()

@@ -27,7 +27,10 @@ REFUSALS = [
     (["--plot", "polar.txt"], "the file name must end in .png, .pdf or .svg"),
     (["--plot", "/nonexistent/dir/polar.png"], "cannot write to '/nonexistent/dir'"),
     (["nope"], "no installed loads model is named 'nope'"),
-    (["parabolic_polar+vortex_lattice"], "'vortex_lattice' is a complete model"),
+    (
+        ["parabolic_polar+vortex_lattice"],
+        "vortex_lattice is a complete model, so it cannot be added to parabolic_polar",
+    ),
     (["parabolic_polar++korn_wave"], "has an empty part"),
 ]
 

@@ -12,8 +12,8 @@ import os
 
 import pytest
 
-from cdadt.adapter import sweep as sweep_module
-from cdadt.adapter.sweep import PointResult
+from cdadt.adapter.drivers import sweep as sweep_module
+from cdadt.adapter.drivers.sweep import PointResult
 from cdadt.cases.sweep import RESULTS
 from tests.cli.conftest import assert_refused
 
@@ -54,7 +54,10 @@ REFUSALS = [
     (["--vary", TWO, "--result", "bogus"], "--result must be one of"),
     (["--vary", TWO, "--model", "vortex_lattice", "--set", "model.name=parabolic_polar"], "contradicts --set"),
     (["--vary", TWO, "--model", "nope"], "no installed loads model is named 'nope'"),
-    (["--vary", TWO, "--model", "parabolic_polar+vortex_lattice"], "'vortex_lattice' is a complete model"),
+    (
+        ["--vary", TWO, "--model", "parabolic_polar+vortex_lattice"],
+        "vortex_lattice is a complete model, so it cannot be added to parabolic_polar",
+    ),
     (["--vary", TWO, "--set", "model=3"], "model must be a table, got 3"),
     (["--vary", TWO, "--model", "vortex_lattice", "--set", "model=3"], "model must be a table"),
     (["--vary", TWO, "--record", "/dev/null"], "--record /dev/null exists and is not a regular file"),
@@ -174,8 +177,10 @@ def test_the_json_document_of_a_sweep_has_the_refusal_documents_keys(cdadt, fake
 
     completed = cdadt("sweep", "--vary", TWO, "--json")
     assert completed.status == 0, completed.err
-    assert list(completed.document()) == [*JSON_KEYS, "error"]
+    assert list(completed.document()) == [*JSON_KEYS, "provenance", "error"]
     assert json.loads(completed.out)["error"] is None
+    refused = cdadt("sweep", "--vary", f"{AR}=9:10:1", "--json")
+    assert list(refused.document()) == list(completed.document())
 
 
 def test_a_latin_hypercube_over_the_case_bands_samples_their_ranges(cdadt, fake_missions):

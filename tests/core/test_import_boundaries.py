@@ -34,43 +34,81 @@ def test_the_polar_plugin_imports_no_engine(path):
     assert not imported_roots(path) & ENGINES
 
 
-def cdadt_imports(path: Path) -> set[str]:
-    """Every ``cdadt.*`` module ``path`` imports at run time, at module level or inside a function.
+def module_name(path: Path) -> str:
+    parts = list(path.relative_to(ROOT / "core").with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
 
-    Imports under ``if TYPE_CHECKING:`` are for annotations only and never run.
-    """
-    tree = ast.parse(path.read_text(), filename=str(path))
-    typing_only = {
-        id(child)
-        for node in ast.walk(tree)
-        if isinstance(node, ast.If) and getattr(node.test, "id", None) == "TYPE_CHECKING"
-        for child in ast.walk(node)
-    }
-    names = set()
+
+def _type_checking_only(tree: ast.AST) -> set[int]:
+    """The ids of the nodes under ``if TYPE_CHECKING:``: imports for annotations, never run."""
+    skipped = set()
     for node in ast.walk(tree):
-        if id(node) in typing_only:
-            continue
-        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0 and node.module.startswith("cdadt."):
-            names.add(node.module)
-        elif isinstance(node, ast.Import):
-            names.update(alias.name for alias in node.names if alias.name.startswith("cdadt."))
-    return names
+        test = getattr(node, "test", None)
+        if isinstance(node, ast.If) and (
+            (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING")
+            or (isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING")
+        ):
+            skipped.update(id(child) for statement in node.body for child in ast.walk(statement))
+    return skipped
 
 
-def test_the_case_modules_import_one_another_without_a_circle():
-    # A circle hidden in a function-level import is still a circle: the import graph must be a DAG.
-    modules = {f"cdadt.cases.{path.stem}": path for path in sources("core/cdadt/cases") if path.stem != "__init__"}
-    graph = {name: {other for other in cdadt_imports(path) if other in modules} for name, path in modules.items()}
-    state: dict[str, str] = {}
+def import_graph() -> dict[str, set[str]]:
+    """Module -> the cdadt modules it imports at run time (anywhere in it, lazy imports included)."""
+    modules = {module_name(path): path for path in sources("core/cdadt")}
+    graph = {}
+    for name, path in modules.items():
+        targets = set()
+        tree = ast.parse(path.read_text(), filename=str(path))
+        annotations_only = _type_checking_only(tree)
+        for node in ast.walk(tree):
+            if id(node) in annotations_only:
+                continue
+            if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                # ``from package import module`` imports the module; ``from module import name`` the module.
+                targets.update(
+                    f"{node.module}.{alias.name}" if f"{node.module}.{alias.name}" in modules else node.module
+                    for alias in node.names
+                )
+            elif isinstance(node, ast.Import):
+                targets.update(alias.name for alias in node.names)
+        graph[name] = {target for target in targets if target in modules and target != name}
+    return graph
 
-    def visit(name: str, trail: tuple[str, ...]) -> None:
-        state[name] = "open"
-        for other in graph[name]:
-            assert state.get(other) != "open", f"import circle: {' -> '.join((*trail, name, other))}"
-            if other not in state:
-                visit(other, (*trail, name))
-        state[name] = "done"
 
-    for name in graph:
-        if name not in state:
-            visit(name, ())
+def circles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    found = []
+
+    def visit(module: str) -> None:
+        index[module] = low[module] = len(index)
+        stack.append(module)
+        for target in graph[module]:
+            if target not in index:
+                visit(target)
+                low[module] = min(low[module], low[target])
+            elif target in stack:
+                low[module] = min(low[module], index[target])
+        if low[module] == index[module]:
+            component = []
+            while not component or component[-1] != module:
+                component.append(stack.pop())
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for module in graph:
+        if module not in index:
+            visit(module)
+    return found
+
+
+@pytest.mark.parametrize("package", ["cdadt.models", "cdadt.adapter", "cdadt.conformance", "cdadt.cli", "cdadt.cases"])
+def test_no_modules_import_each_other_in_a_circle(package):
+    inside = {module: targets for module, targets in import_graph().items() if module.startswith(package)}
+    assert circles({module: targets & set(inside) for module, targets in inside.items()}) == []
+
+
+def test_the_circle_finder_finds_a_circle():
+    assert circles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]

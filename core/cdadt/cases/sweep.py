@@ -33,6 +33,7 @@ from typing import Any
 from cdadt.cases.errors import CaseError
 from cdadt.cases.inputs import AIRCRAFT_INPUTS
 from cdadt.cases.validation import check_band, check_keys, integer, number, positive, require_table, unit_string
+from cdadt.schema import RESULT_KEYS, SPAN_KEY
 
 __all__ = [
     "DESIGNS",
@@ -51,7 +52,7 @@ __all__ = [
 DESIGNS = ("full_factorial", "lhs", "list")
 """The designs a sweep can fly: every combination, a Latin hypercube, an explicit list."""
 
-RESULTS = ("mtow_kg", "oew_kg", "block_fuel_kg", "total_fuel_kg", "tofl_m", "span_m")
+RESULTS = (*RESULT_KEYS, SPAN_KEY)
 """The numbers recorded at every point (``cdadt run``'s summary plus the span), any of which ``--plot`` shows."""
 
 MAX_POINTS = 100_000

@@ -24,6 +24,7 @@ from cdadt import __version__
 from cdadt._interrupts import Terminated, exit_status, stop_on_signals
 from cdadt.cli import (
     check_command,
+    doctor_command,
     models_command,
     new_model_command,
     optimize_command,
@@ -41,6 +42,7 @@ SUBCOMMANDS = (
     polar_command,
     optimize_command,
     sweep_command,
+    doctor_command,
 )
 """Each module provides ``add_parser(subparsers)`` and sets ``func(args) -> int`` on its parser
 (and ``refusal(args, error) -> dict``, its ``--json`` document when it cannot give its result)."""
@@ -95,6 +97,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if _wants_json(argv):
             Output(sys.stdout, True).document({"error": exc.message})
         return USAGE_ERROR
+    args.command_line = list(argv)  # what a result's provenance names
     if not getattr(args, "func", None):
         parser.print_help(sys.stderr)
         return USAGE_ERROR

@@ -137,6 +137,10 @@ def run(args: argparse.Namespace) -> int:
     if not targets:
         print("cdadt: no loads models are installed, so there is nothing to check", file=sys.stderr)
         return 1
+    from cdadt.provenance import build_provenance
+
+    used = [(target.model, target.distribution) for target in targets]
+    provenance = build_provenance(models=used, command=getattr(args, "command_line", None))
     runnable = sum(target.load_error is None for target in targets)
     progress = _Progress(sys.stderr, runnable * len(selected), len(targets))
     try:
@@ -148,6 +152,7 @@ def run(args: argparse.Namespace) -> int:
         document = {
             "checks_run": sum(len(run.results) for run in runs),
             "models": [run.as_dict(args.strict) for run in runs],
+            "provenance": provenance,
             "error": None,
         }
         args.output.document(document, indent=2)
@@ -189,13 +194,26 @@ def run(args: argparse.Namespace) -> int:
         )
     total = sum(len(run.results) for run in runs)
     failed = sum(not run.report.passed(args.strict) for run in runs)
-    print(f"\n{total} checks on {len(runs)} models; {failed} model(s) failed{' (strict)' if args.strict else ''}")
+    models = "1 model" if len(runs) == 1 else f"{len(runs)} models"
+    failures = "1 model failed" if failed == 1 else f"{failed} models failed"
+    print(f"\n{total} checks on {models}; {failures}{' (strict)' if args.strict else ''}")
+    if passed and only is None:  # the whole suite, or the line would claim more than was checked
+        from cdadt.provenance import conformance_statement
+
+        print(f"a plugin's README may state: {conformance_statement(provenance)}{' (--strict)' if args.strict else ''}")
     return 0 if passed else 1
 
 
 def refusal(args: argparse.Namespace, error: str) -> dict[str, Any]:
     """Return the JSON document of a check that could not start or finish: no results, the error."""
-    return {"checks_run": None, "models": None, "error": error}
+    from cdadt.provenance import build_provenance
+
+    return {
+        "checks_run": None,
+        "models": None,
+        "provenance": build_provenance(command=getattr(args, "command_line", None)),
+        "error": error,
+    }
 
 
 def _model_names(names: list[str]) -> tuple[list[str], list[Any]]:

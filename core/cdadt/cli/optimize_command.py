@@ -21,7 +21,7 @@ from cdadt.cli._case_arguments import add_model_and_settings
 from cdadt.cli._table import format_table
 
 if TYPE_CHECKING:
-    from cdadt.adapter.optimize import Evaluation, OptimizationResult
+    from cdadt.adapter.drivers.optimize import Evaluation, OptimizationResult
 
 BASELINE_NOT_CONVERGED = 3
 """Exit status when the starting design's mission does not converge."""
@@ -63,6 +63,9 @@ def run(args: argparse.Namespace) -> int:
 
     loaded = load_from_arguments(args, default=optimize_case_path())
     case = loaded.case
+    from cdadt.provenance import build_provenance
+
+    provenance = build_provenance(case, command=getattr(args, "command_line", None))
     # Refuse an unwritable output now, not after the whole optimization.
     plot = None if args.plot is None else plot_file("--plot", args.plot)
     record = None if args.record is None else output_file("--record", args.record).resolve()
@@ -75,16 +78,21 @@ def run(args: argparse.Namespace) -> int:
         progress(_progress_line(evaluation, objective))
 
     objective = case.optimize.objective if case.optimize is not None else ""
+    # Both for this command only: what it changes about output and warnings ends with it.
     with contextlib.redirect_stdout(sys.stderr), warnings.catch_warnings():
+        # SciPy's FutureWarning about an OpenMDAO internal is noise to a user of this command.
         warnings.filterwarnings("ignore", category=FutureWarning, module=r"scipy\.sparse")
-        # Every Newton solve is in the optimization iteration by design; OpenMDAO's note says so.
-        warnings.filterwarnings("ignore", message="The top level group has a nonlinear solver")
-        from cdadt.adapter.engine_surrogate import prepare_engine_surrogate
-        from cdadt.adapter.optimize import OptimizationStudy
+        from cdadt.adapter.drivers.optimize import OptimizationStudy
+        from cdadt.adapter.mission.engine_surrogate import prepare_engine_surrogate
 
         # An absolute record path: OpenMDAO puts a relative one under the problem's output directory.
         study = OptimizationStudy(
-            case, progress=progress, on_evaluation=iteration, record=record, iprint=2 if args.verbose else -1
+            case,
+            progress=progress,
+            on_evaluation=iteration,
+            record=record,
+            iprint=2 if args.verbose else -1,
+            provenance=provenance,
         )
         prepare_engine_surrogate(progress)  # a first run trains it: one line instead of its optimizer's log
         result = study.optimize()
@@ -93,13 +101,13 @@ def run(args: argparse.Namespace) -> int:
         if record is not None and result.baseline.converged:
             progress(f"recorded {result.mission_evaluations} driver iterations to {args.record}")
         if plot is not None and result.evaluations:
-            from cdadt.adapter.optimize_plot import plot_optimization
+            from cdadt.adapter.plots.optimization import plot_optimization
 
             plot_optimization(result, plot, title=case.title or None)
             progress(f"wrote {plot}")
 
     if args.json:
-        args.output.document({**result.as_dict(), "error": None})
+        args.output.document({**result.as_dict(), "provenance": provenance, "error": None})
     else:
         print(summary(result))
     if not result.baseline.converged:
@@ -130,13 +138,18 @@ REFUSAL_KEYS = (
     "optimum",
     "wall_time_s",
 )
-"""The keys of ``cdadt optimize --json``'s document (:meth:`OptimizationResult.as_dict`), and ``error``."""
+"""The keys of ``cdadt optimize --json``'s document (:meth:`OptimizationResult.as_dict`), before
+``provenance`` and ``error``."""
 
 
 def refusal(args: argparse.Namespace, error: str) -> dict[str, Any]:
     """Return the JSON document of an optimization that could not start or finish: no results, the error."""
+    from cdadt.provenance import build_provenance
+
     document: dict[str, Any] = dict.fromkeys(REFUSAL_KEYS)
-    document.update(model=args.model, success=False, error=error)
+    document.update(model=args.model, success=False)
+    document["provenance"] = build_provenance(command=getattr(args, "command_line", None))
+    document["error"] = error
     return document
 
 

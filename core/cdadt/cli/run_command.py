@@ -50,7 +50,8 @@ def run(args: argparse.Namespace) -> int:
     # OpenMDAO and OpenConcept print to stdout (solver iterations, surrogate training notes,
     # even on import): everything but the result goes to stderr.
     stdout = sys.stdout
-    with contextlib.redirect_stdout(sys.stderr):
+    # Both for this command only: what it changes about output and warnings ends with it.
+    with contextlib.redirect_stdout(sys.stderr), warnings.catch_warnings():
         return _run(args, stdout)
 
 
@@ -59,6 +60,9 @@ def _run(args: argparse.Namespace, stdout: TextIO) -> int:
 
     loaded = load_from_arguments(args)
     case = loaded.case
+    from cdadt.provenance import build_provenance
+
+    provenance = build_provenance(case, command=getattr(args, "command_line", None))
     plot_path = None
     if args.plot:
         # Refuse an unwritable path, a device or an unknown format now, not after the whole mission.
@@ -70,23 +74,22 @@ def _run(args: argparse.Namespace, stdout: TextIO) -> int:
     def progress(line: str) -> None:
         print(f"cdadt: {line}", file=sys.stderr, flush=True)
 
+    # SciPy's FutureWarning about an OpenMDAO internal is noise to a user of this command.
+    warnings.filterwarnings("ignore", category=FutureWarning, module=r"scipy\.sparse")
     from cdadt.adapter import Study
 
-    with warnings.catch_warnings():
-        # SciPy's FutureWarning about an OpenMDAO internal is noise to a user of this command.
-        warnings.filterwarnings("ignore", category=FutureWarning, module=r"scipy\.sparse")
-        study = Study(case, progress=progress, iprint=2 if args.verbose else -1)
-        from cdadt.adapter.engine_surrogate import prepare_engine_surrogate
+    study = Study(case, progress=progress, iprint=2 if args.verbose else -1)
+    from cdadt.adapter.mission.engine_surrogate import prepare_engine_surrogate
 
-        prepare_engine_surrogate(progress)  # a first run trains it: one line instead of its optimizer's log
-        result = study.run()
+    prepare_engine_surrogate(progress)  # a first run trains it: one line instead of its optimizer's log
+    result = study.run()
     if plot_path is not None:
-        from cdadt.adapter.plot import plot_profile
+        from cdadt.adapter.plots.profile import plot_profile
 
         progress(f"wrote {plot_profile(result, plot_path, title=case.title or None)}")
 
     if args.json:
-        args.output.document({**result.as_dict(), "error": None})
+        args.output.document({**result.as_dict(), "error": None, "provenance": provenance})
     else:
         print(_summary(result), file=stdout)
     if not result.converged:
@@ -99,10 +102,12 @@ def _run(args: argparse.Namespace, stdout: TextIO) -> int:
 
 def refusal(args: argparse.Namespace, error: str) -> dict[str, Any]:
     """Return the JSON document of a run that could not start or finish: no results, the error."""
-    from cdadt.adapter.study import StudyResult
+    from cdadt.adapter.solve.result import StudyResult
+    from cdadt.provenance import build_provenance
 
     document: dict[str, Any] = dict.fromkeys(StudyResult.SUMMARY_KEYS)
     document.update(model=args.model, converged=False, error=error)
+    document["provenance"] = build_provenance(command=getattr(args, "command_line", None))
     return document
 
 

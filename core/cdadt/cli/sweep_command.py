@@ -24,7 +24,7 @@ from cdadt.cli._mpi_launch import RANK0_STDOUT, available_cores, mpi_rank, under
 from cdadt.cli._output import checked
 
 if TYPE_CHECKING:
-    from cdadt.adapter.sweep import SweepOutcome, SweepPlan
+    from cdadt.adapter.drivers.sweep import SweepOutcome, SweepPlan
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -57,6 +57,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--record", metavar="FILE", help="the OpenMDAO record to write (default: sweep.db)")
     parser.add_argument(
         "--resume", metavar="FILE", help="finish the sweep recorded in FILE: fly only its missing points"
+    )
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="with --resume: go on although the record was flown with other versions, case or model "
+        "(the record then holds both provenances)",
     )
     parser.add_argument("--csv", metavar="FILE", help="also write every point as a row of FILE")
     parser.add_argument("--plot", metavar="FILE", help="draw the result over the first two swept inputs to FILE")
@@ -98,6 +104,10 @@ def run(args: argparse.Namespace) -> int:
         elif os.environ.get(RANK0_STDOUT):
             # Started by --jobs: the parent process prints what rank 0 writes here.
             args.output.stream = open(os.environ[RANK0_STDOUT], "w", buffering=1)
+    if args.force and not args.resume:
+        from cdadt.cases import CaseError
+
+        raise CaseError("--force goes with --resume: it lets a resume go on across a changed provenance")
     if args.resume:
         given = [flag for flag, value in _design_options(args) if value]
         if given:
@@ -123,7 +133,7 @@ def run(args: argparse.Namespace) -> int:
             launched = launch(args.jobs, _without_jobs(args.argv), args.output, say)
             if launched is not None:
                 return launched
-        from cdadt.adapter.sweep import run_sweep, world_communicator
+        from cdadt.adapter.drivers.sweep import run_sweep, world_communicator
 
         comm = world_communicator()
         if comm is None:
@@ -132,7 +142,8 @@ def run(args: argparse.Namespace) -> int:
                 "(mpirun -n N cdadt sweep ..., or --jobs N, spreads them; needs cdadt[mpi])"
             )
         try:
-            outcome = run_sweep(record, plan, comm=comm, progress=say)
+            command = getattr(args, "command_line", None)
+            outcome = run_sweep(record, plan, comm=comm, progress=say, command=command, force=args.force)
             if outcome is not None:
                 _outputs(args, outcome, csv_path, plot_path)
         except BaseException as exc:
@@ -163,8 +174,12 @@ def _abort_status(exc: BaseException) -> int:
 
 def refusal(args: argparse.Namespace, error: str) -> dict[str, object]:
     """Return the JSON document of a sweep that could not start or finish: no results, the error."""
+    from cdadt.provenance import build_provenance
+
     document: dict[str, object] = dict.fromkeys(JSON_KEYS)
-    document.update(complete=False, error=error)
+    document.update(complete=False)
+    document["provenance"] = build_provenance(command=getattr(args, "command_line", None))
+    document["error"] = error
     return document
 
 
@@ -184,7 +199,7 @@ JSON_KEYS = (
     "wall_time_s",
     "results",
 )
-"""The keys of ``cdadt sweep --json``'s document, and ``error``."""
+"""The keys of ``cdadt sweep --json``'s document, before ``provenance`` and ``error``."""
 
 
 def _design_options(args: argparse.Namespace) -> list[tuple[str, object]]:
@@ -205,7 +220,7 @@ def _checked(args: argparse.Namespace) -> tuple[SweepPlan | None, Path, Path | N
     The record is judged on rank 0 only (the others would see rank 0's plan being written); the
     number of points is 0 on the other ranks.
     """
-    from cdadt.adapter.sweep import check_record
+    from cdadt.adapter.drivers.sweep import check_record
     from cdadt.cli._paths import check_distinct, output_file, plot_file
 
     plan = None if args.resume else _plan(args)
@@ -232,7 +247,7 @@ def _checked(args: argparse.Namespace) -> tuple[SweepPlan | None, Path, Path | N
 
 
 def _plan(args: argparse.Namespace) -> SweepPlan:
-    from cdadt.adapter.sweep import SweepPlan
+    from cdadt.adapter.drivers.sweep import SweepPlan
     from cdadt.cases import CaseError
     from cdadt.cases.sweep import SweepSettings, parse_vary, with_command_line
     from cdadt.cli._case_arguments import load_from_arguments
@@ -280,7 +295,7 @@ def _outputs(args: argparse.Namespace, outcome: SweepOutcome, csv_path: Path | N
             raise OSError(f"--csv {args.csv!r} cannot be written: {exc.strerror or exc}") from None
         say(f"wrote {csv_path}")
     if plot_path is not None:
-        from cdadt.adapter.sweep_plot import plot_sweep
+        from cdadt.adapter.plots.sweep import plot_sweep
 
         result = args.result or outcome.plan.settings.result
         plot_sweep(outcome, plot_path, result=result)
@@ -307,6 +322,7 @@ def _report(args: argparse.Namespace, outcome: SweepOutcome) -> None:
             "limits": {"tofl_m": settings.limits.tofl_m, "span_m": settings.limits.span_m},
             "wall_time_s": outcome.wall_time_s,
             "results": [result.as_dict(settings.limits) for result in results],
+            "provenance": outcome.provenance,
             "error": None,
         }
         args.output.document(document)
@@ -322,7 +338,7 @@ def _report(args: argparse.Namespace, outcome: SweepOutcome) -> None:
                 _kg(result.values["mtow_kg"]),
                 _kg(result.values["tofl_m"]),
                 f"{result.values['span_m']:.2f}",
-                "FAILED" if not result.converged else ("yes" if result.feasible(settings.limits) else "no"),
+                _feasibility(result, settings.limits),
             )
             for result in results
         ]
@@ -355,3 +371,11 @@ def _without_jobs(argv: list[str]) -> list[str]:
         elif not arg.startswith("--jobs="):
             kept.append(arg)
     return kept
+
+
+def _feasibility(result, limits) -> str:
+    """Return the table's feasible column: yes, no with the limits exceeded, or FAILED."""
+    if not result.converged:
+        return "FAILED"
+    violated = result.violated(limits)
+    return f"no ({', '.join(violated)} beyond limit)" if violated else "yes"

@@ -14,27 +14,25 @@ is, where it sits (variable, mission phase, nodes), a one-line message and what 
 - **diverged** / **iteration_limit**: none of the above, and the residual grew / shrank but not
   to the tolerance in the iterations allowed.
 
-:class:`BoundWatch` records, while a solve runs, which variables the line search pulled back to
-a bound: that is what separates a bound that blocks the solution from a variable that simply
-sits on one (every fuel-burn integral starts at its lower bound, zero).
+:class:`~cdadt.adapter.solve.bound_watch.BoundWatch` (re-exported here) records, while a solve
+runs, which variables the line search pulled back to a bound: that is what separates a bound
+that blocks the solution from a variable that simply sits on one (every fuel-burn integral
+starts at its lower bound, zero).
 """
 
 from __future__ import annotations
 
-import re
-import warnings
 from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
 import openmdao.api as om
-from openmdao.utils.om_warnings import SolverWarning
+
+from cdadt.adapter.openmdao_internals import NEWTON_LIMIT, initial_residual_norm
+from cdadt.adapter.solve.bound_watch import BoundWatch
 
 __all__ = ["BoundHit", "BoundWatch", "Diagnosis", "NaNOrigin", "diagnose"]
-
-_BOUND_WARNING = re.compile(r"^'(?P<name>[^']+)' exceeds (?P<side>upper|lower) bounds")
-_NEWTON_LIMIT = re.compile(r"failed to converge in (?P<iterations>\d+) iterations")
 
 
 @dataclass(frozen=True)
@@ -146,62 +144,6 @@ class Diagnosis:
         return _plain(asdict(self))
 
 
-class BoundWatch:
-    """Record which variables a solve's line search keeps pulling back to their bounds.
-
-    Use as ``with BoundWatch(problem) as watch: problem.run_model()``; then ``watch.pushed`` is
-    the set of ``(variable, side)`` pairs pushed past a bound in each of the solve's last
-    :attr:`PERSISTENCE` line searches: a wall the solver keeps running into, not a bound an
-    early, rough Newton step crossed once. It switches on the line search's
-    ``print_bound_enforce`` for the duration and reads the warnings that option issues; every
-    other warning is shown as usual.
-
-    The line searches are told apart by the ``searches`` counter of
-    :class:`~cdadt.adapter.linesearch.BacktrackOnAnalysisError`; with another line search,
-    every variable pushed at any time counts.
-    """
-
-    PERSISTENCE = 3
-    """In how many of the last line searches a variable must have been pushed."""
-
-    def __init__(self, problem: om.Problem) -> None:
-        self._linesearch = getattr(problem.model.nonlinear_solver, "linesearch", None)
-        self._by_search: dict[int, set[tuple[str, str]]] = {}
-        self.pushed: set[tuple[str, str]] = set()
-
-    def __enter__(self) -> BoundWatch:
-        self._start = getattr(self._linesearch, "searches", None)
-        if self._linesearch is not None:
-            self._previous = self._linesearch.options["print_bound_enforce"]
-            self._linesearch.options["print_bound_enforce"] = True
-        self._catcher = warnings.catch_warnings()
-        self._catcher.__enter__()
-        warnings.simplefilter("always", SolverWarning)
-        self._show = warnings.showwarning
-        warnings.showwarning = self._record
-        return self
-
-    def _record(self, message: Warning | str, category: type[Warning], *args: Any, **kwargs: Any) -> None:
-        match = _BOUND_WARNING.match(str(message)) if issubclass(category, SolverWarning) else None
-        if match:
-            search = getattr(self._linesearch, "searches", 0)
-            self._by_search.setdefault(search, set()).add((match["name"], match["side"]))
-        elif not (issubclass(category, SolverWarning) and "stalled" in str(message)):
-            self._show(message, category, *args, **kwargs)
-
-    def __exit__(self, *exc: object) -> None:
-        self._catcher.__exit__(*exc)
-        if self._linesearch is not None:
-            self._linesearch.options["print_bound_enforce"] = self._previous
-        if self._start is None:
-            self.pushed = set().union(*self._by_search.values())
-            return
-        last = self._linesearch.searches
-        recent = range(max(self._start + 1, last - self.PERSISTENCE + 1), last + 1)
-        if len(recent) == self.PERSISTENCE:
-            self.pushed = set.intersection(*(self._by_search.get(search, set()) for search in recent))
-
-
 def diagnose(
     problem: om.Problem,
     error: BaseException | str | None = None,
@@ -242,7 +184,7 @@ def diagnose(
     if bounds:
         message, advice = _bound_words(bounds)
         return Diagnosis("bound", message, advice, text, bounds, None, residual, initial)
-    if text is not None and _NEWTON_LIMIT.search(text) is None:
+    if text is not None and NEWTON_LIMIT.search(text) is None:
         return Diagnosis(
             "model_error",
             f"the analysis refused a state: {text}",
@@ -254,7 +196,7 @@ def diagnose(
             residual,
             initial,
         )
-    limit = _NEWTON_LIMIT.search(text or "")
+    limit = NEWTON_LIMIT.search(text or "")
     iterations = f" in {limit['iterations']} iterations" if limit else ""
     worst = _worst_residual(outputs)
     if initial is not None and residual is not None and residual > initial:
@@ -439,9 +381,7 @@ def _norm(outputs: Mapping[str, Mapping[str, Any]]) -> float | None:
 
 
 def _initial_norm(problem: om.Problem) -> float | None:
-    # NewtonSolver keeps the norm it started from; not public API, so read it defensively.
-    norm = getattr(problem.model.nonlinear_solver, "_norm0", None)
-    return float(norm) if isinstance(norm, int | float | np.floating) and np.isfinite(norm) else None
+    return initial_residual_norm(problem.model.nonlinear_solver)
 
 
 def _worst_residual(outputs: Mapping[str, Mapping[str, Any]]) -> str:
