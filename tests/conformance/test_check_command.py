@@ -69,7 +69,7 @@ def test_check_parabolic_polar_json_passes_with_the_documented_shape():
     completed = cdadt("parabolic_polar", "--json")
     assert completed.returncode == 0, completed.stdout + completed.stderr
     document = json.loads(completed.stdout)
-    assert set(document) == {"checks_run", "models", "provenance"}
+    assert set(document) == {"checks_run", "models", "provenance", "error"} and document["error"] is None
     # What a plugin's README may state: the cdadt and models API the suite passed on.
     assert document["provenance"]["cdadt"] and document["provenance"]["models_api"] == "1.1"
     (plugin,) = document["provenance"]["plugins"]
@@ -165,4 +165,4 @@ def test_only_runs_the_named_checks_and_refuses_unknown_ids():
     assert "worst errors of the derivative checks" in table.stdout
     assert "parabolic_polar  gradient_accuracy" in table.stdout and "1e-05" in table.stdout
     wrong = cdadt("--only", "gradient_acuracy")
-    assert wrong.returncode == 2 and "no check is named 'gradient_acuracy'" in wrong.stderr
+    assert wrong.returncode == 1 and "no check is named 'gradient_acuracy'" in wrong.stderr

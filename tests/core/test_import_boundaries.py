@@ -104,7 +104,7 @@ def circles(graph: dict[str, set[str]]) -> list[list[str]]:
     return found
 
 
-@pytest.mark.parametrize("package", ["cdadt.models", "cdadt.adapter", "cdadt.conformance", "cdadt.cli"])
+@pytest.mark.parametrize("package", ["cdadt.models", "cdadt.adapter", "cdadt.conformance", "cdadt.cli", "cdadt.cases"])
 def test_no_modules_import_each_other_in_a_circle(package):
     inside = {module: targets for module, targets in import_graph().items() if module.startswith(package)}
     assert circles({module: targets & set(inside) for module, targets in inside.items()}) == []

@@ -22,7 +22,6 @@ every check, and the ``provenance`` a result computed here would carry.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import re
@@ -88,7 +87,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "Exit 0 when healthy, 1 when something needs attention (each problem with its fix).",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
-    parser.set_defaults(func=run)
+    parser.set_defaults(func=run, refusal=refusal)
+
+
+def refusal(args: argparse.Namespace, error: str) -> dict[str, Any]:
+    """Return the JSON document of a doctor that could not finish (a signal): no findings, the error."""
+    return {"healthy": None, "checks": None, "provenance": None, "error": error}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -105,8 +109,9 @@ def run(args: argparse.Namespace) -> int:
             "healthy": not problems,
             "checks": [finding.as_dict() for finding in findings],
             "provenance": build_provenance(command=getattr(args, "command_line", None)),
+            "error": None,
         }
-        print(json.dumps(document, indent=2))
+        args.output.document(document, indent=2)
         return 1 if problems else 0
     from cdadt.cli._table import format_table
 

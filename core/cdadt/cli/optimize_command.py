@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import json
 import math
 import sys
 import warnings
@@ -53,17 +52,24 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "--record", metavar="FILE", help="record every driver iteration to FILE (OpenMDAO SqliteRecorder)"
     )
     parser.add_argument("--verbose", action="store_true", help="show the Newton solver's iterations on stderr")
-    parser.set_defaults(func=run)
+    parser.set_defaults(func=run, refusal=refusal)
 
 
 def run(args: argparse.Namespace) -> int:
-    """Validate the case, fly the baseline, optimize, report; return the exit status."""
-    from cdadt.cases import load_case, optimize_case_path
+    """Validate the case and the output paths, fly the baseline, optimize, report; return the exit status."""
+    from cdadt.cases import optimize_case_path
+    from cdadt.cli._case_arguments import load_from_arguments
+    from cdadt.cli._paths import check_distinct, output_file, plot_file
 
-    case = load_case(args.case or optimize_case_path(), model=args.model, settings=args.settings)
+    loaded = load_from_arguments(args, default=optimize_case_path())
+    case = loaded.case
     from cdadt.provenance import build_provenance
 
     provenance = build_provenance(case, command=getattr(args, "command_line", None))
+    # Refuse an unwritable output now, not after the whole optimization.
+    plot = None if args.plot is None else plot_file("--plot", args.plot)
+    record = None if args.record is None else output_file("--record", args.record).resolve()
+    check_distinct([("CASE", loaded.source), ("--plot", plot), ("--record", record)])
 
     def progress(line: str) -> None:
         print(f"cdadt: {line}", file=sys.stderr, flush=True)
@@ -79,11 +85,12 @@ def run(args: argparse.Namespace) -> int:
         from cdadt.adapter.drivers.optimize import OptimizationStudy
         from cdadt.adapter.mission.engine_surrogate import prepare_engine_surrogate
 
+        # An absolute record path: OpenMDAO puts a relative one under the problem's output directory.
         study = OptimizationStudy(
             case,
             progress=progress,
             on_evaluation=iteration,
-            record=args.record,
+            record=record,
             iprint=2 if args.verbose else -1,
             provenance=provenance,
         )
@@ -91,16 +98,16 @@ def run(args: argparse.Namespace) -> int:
         result = study.optimize()
         for line in result.optimum.envelope_warnings if result.optimum is not None else ():
             progress(f"warning: the optimum is outside {result.model}'s envelope: {line}")
-        if args.record and result.baseline.converged:
+        if record is not None and result.baseline.converged:
             progress(f"recorded {result.mission_evaluations} driver iterations to {args.record}")
-        if args.plot and result.evaluations:
+        if plot is not None and result.evaluations:
             from cdadt.adapter.plots.optimization import plot_optimization
 
-            plot_optimization(result, args.plot, title=case.title or None)
-            progress(f"wrote {args.plot}")
+            plot_optimization(result, plot, title=case.title or None)
+            progress(f"wrote {plot}")
 
     if args.json:
-        print(json.dumps(_json_safe({**result.as_dict(), "provenance": provenance}), allow_nan=False))
+        args.output.document({**result.as_dict(), "provenance": provenance, "error": None})
     else:
         print(summary(result))
     if not result.baseline.converged:
@@ -112,23 +119,46 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+REFUSAL_KEYS = (
+    "model",
+    "optimizer",
+    "success",
+    "message",
+    "iterations",
+    "mission_evaluations",
+    "failed_evaluations",
+    "gradient_evaluations",
+    "objective",
+    "design",
+    "constraints",
+    "kkt_residual",
+    "kkt_relative",
+    "failed_design",
+    "baseline",
+    "optimum",
+    "wall_time_s",
+)
+"""The keys of ``cdadt optimize --json``'s document (:meth:`OptimizationResult.as_dict`), before
+``provenance`` and ``error``."""
+
+
+def refusal(args: argparse.Namespace, error: str) -> dict[str, Any]:
+    """Return the JSON document of an optimization that could not start or finish: no results, the error."""
+    from cdadt.provenance import build_provenance
+
+    document: dict[str, Any] = dict.fromkeys(REFUSAL_KEYS)
+    document.update(model=args.model, success=False)
+    document["provenance"] = build_provenance(command=getattr(args, "command_line", None))
+    document["error"] = error
+    return document
+
+
 def _progress_line(evaluation: Evaluation, objective: str) -> str:
     head = f"evaluation {evaluation.number:3d}  iteration {evaluation.iteration:3d}"
     if evaluation.failure is not None:
         return f"{head}  FAILED, backing off: {evaluation.failure}"
     where = f" ({evaluation.worst_constraint})" if evaluation.worst_constraint else ""
     return f"{head}  {objective} {evaluation.objective:,.3f}  worst violation {evaluation.worst_violation:.2e}{where}"
-
-
-def _json_safe(value: Any) -> Any:
-    # NaN is not JSON; null says "no number" in JSON's terms.
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {key: _json_safe(item) for key, item in value.items()}
-    if isinstance(value, list | tuple):
-        return [_json_safe(item) for item in value]
-    return value
 
 
 def _number(value: float | None) -> str:
@@ -200,7 +230,12 @@ def summary(result: OptimizationResult) -> str:
         ("iterations", str(result.iterations)),
         ("mission evaluations", f"{result.mission_evaluations} ({result.failed_evaluations} failed)"),
         ("gradient evaluations", str(result.gradient_evaluations)),
-        ("KKT residual", f"{result.kkt_residual:.2e} (relative {result.kkt_relative:.2e})"),
+        (
+            "KKT residual",
+            f"{result.kkt_residual:.2e} (relative {result.kkt_relative:.2e})"
+            if math.isfinite(result.kkt_residual)
+            else "-",
+        ),
         ("converged", "yes" if result.success else "NO"),
         ("wall time", f"{result.wall_time_s:.1f} s"),
     ]

@@ -10,14 +10,19 @@ evaluated, 1 otherwise (the others are still shown).
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import sys
 from typing import Any
 
+from cdadt.cli._output import checked
+
 CL_GRID = tuple(round(0.1 * i, 1) for i in range(11))
 """Lift coefficients the polars are evaluated at."""
+
+MAX_MACH = 5.0
+"""The highest Mach number offered to the models: beyond it the dynamic pressure of the ISA
+cruise point is no flight condition of an aircraft (and 1e308 overflows it)."""
 
 # ISA (troposphere and lower stratosphere), enough to turn the case's cruise EAS into Mach.
 _GAS_CONSTANT = 287.053  # J/(kg K)
@@ -44,17 +49,35 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         metavar="S,AR,SWEEP,TAPER",
         help="area [m^2], aspect ratio, quarter-chord sweep [deg] and taper ratio (default: the B738 case's wing)",
     )
-    parser.add_argument("--mach", type=float, metavar="M", help="Mach number (default: the B738 case's cruise Mach)")
+    parser.add_argument(
+        "--mach",
+        type=checked("--mach", _number),
+        metavar="M",
+        help="Mach number (default: the B738 case's cruise Mach)",
+    )
     parser.add_argument(
         "--e",
         dest="span_efficiency",
-        type=float,
+        type=checked("--e", _number),
         metavar="E",
         help="span efficiency offered to models that take it as an input (default: the B738 case's)",
     )
     parser.add_argument("--plot", metavar="FILE", help="also draw CD and e against CL to FILE (.png, .pdf, .svg)")
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
-    parser.set_defaults(func=run)
+    parser.set_defaults(func=run, refusal=refusal)
+
+
+def _number(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+
+
+def refusal(args: argparse.Namespace, error: str) -> dict[str, Any]:
+    """Return the JSON document of a polar that could not be evaluated: no wing, no models, the error."""
+    keys = ("wing", "mach", "altitude_m", "dynamic_pressure_pa", "span_efficiency_input", "CD0", "CL", "models")
+    return {**dict.fromkeys(keys), "error": error}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -70,9 +93,16 @@ def run(args: argparse.Namespace) -> int:
     mach = defaults["mach"] if args.mach is None else args.mach
     if not (math.isfinite(mach) and mach >= 0.0):
         raise ValueError(f"--mach must be a finite number >= 0, got {mach}")
+    if mach > MAX_MACH:
+        raise ValueError(f"--mach must be at most {MAX_MACH:g}, got {mach:g} (no loads model here is hypersonic)")
     span_efficiency = defaults["span_efficiency"] if args.span_efficiency is None else args.span_efficiency
     if not (math.isfinite(span_efficiency) and span_efficiency > 0.0):
         raise ValueError(f"--e must be a finite number > 0, got {span_efficiency}")
+    from cdadt.cases.limits import AIRCRAFT_LIMITS
+
+    problem = AIRCRAFT_LIMITS["ac|aero|polar|e"].problem("--e", span_efficiency)
+    if problem:
+        raise ValueError(problem)
     altitude = defaults["altitude_m"]
     _, pressure = _atmosphere(altitude)
     condition = FlightCondition(
@@ -90,7 +120,7 @@ def run(args: argparse.Namespace) -> int:
     results = {name: _evaluate(get_model(name), planform, condition, span_efficiency) for name in names}
 
     if args.json:
-        print(json.dumps(_document(planform, condition, span_efficiency, results), indent=2))
+        args.output.document({**_document(planform, condition, span_efficiency, results), "error": None}, indent=2)
     else:
         _print_table(planform, mach, altitude, span_efficiency, results)
     for name, result in results.items():
@@ -219,6 +249,8 @@ def _check_plot_target(path: str) -> None:
     suffix = os.path.splitext(path)[1].lower().lstrip(".")
     if suffix not in ("png", "pdf", "svg"):
         raise ValueError(f"--plot {path!r}: the file name must end in .png, .pdf or .svg")
+    if os.path.exists(path) and not os.path.isfile(path):
+        raise ValueError(f"--plot {path!r} exists and is not a regular file (a directory, device, FIFO or socket)")
     directory = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(directory) or not os.access(directory, os.W_OK):
         raise ValueError(f"--plot {path!r}: cannot write to {directory!r}")

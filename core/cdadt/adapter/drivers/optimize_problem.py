@@ -13,11 +13,13 @@ from typing import Any
 
 import numpy as np
 import openmdao.api as om
-from openmdao.utils.units import convert_units, is_compatible, valid_units
+from openmdao.utils.units import convert_units
 
 from cdadt.adapter.mission.analysis import TOFL
+from cdadt.adapter.solve.study import OpenMDAOUnits
 from cdadt.cases import AIRCRAFT_INPUTS, Band, Case, CaseError, OptimizeSettings
 from cdadt.cases.optimize import CONSTRAINTS, OBJECTIVES
+from cdadt.cases.validation import check_band, check_units
 from cdadt.schema import LOADS_INPUTS, PLANFORM_FIELDS, WING_AREA, WING_ASPECT_RATIO, objective_result
 
 __all__ = [
@@ -95,7 +97,7 @@ def check_optimize(case: Case) -> OptimizeSettings:
     aircraft = case.aircraft_inputs()
     for name, band in settings.design.items():
         key = f"{case.source}: optimize.design.{name}"
-        _check_band_units(key, band, AIRCRAFT_INPUTS[name])
+        check_band(key, name, (band.lower, band.upper), band.units, OpenMDAOUnits)
         start = aircraft[name]
         value = start.value
         if start.units != band.units and start.units is not None and band.units is not None:
@@ -110,19 +112,8 @@ def check_optimize(case: Case) -> OptimizeSettings:
         key = f"{case.source}: optimize.constraints.{name}"
         if name == settings.objective:
             raise CaseError(f"{key}: {name} is the objective; it cannot also be constrained")
-        _check_band_units(key, band, CONSTRAINTS[name])
+        check_units(key, band.units, CONSTRAINTS[name], OpenMDAOUnits)
     return settings
-
-
-def _check_band_units(key: str, band: Band, expected: str | None) -> None:
-    if expected is None:
-        if band.units is not None:
-            raise CaseError(f"{key} is dimensionless and takes no units, got {band.units!r}")
-    elif band.units is not None:
-        if not valid_units(band.units):
-            raise CaseError(f"{key}: {band.units!r} is not a unit OpenMDAO knows")
-        if not is_compatible(band.units, expected):
-            raise CaseError(f"{key}: {band.units!r} cannot be converted to {expected!r}")
 
 
 def _unit_text(units: str | None) -> str:

@@ -37,6 +37,7 @@ per-rank databases of one run segment never share a metadata file that a rerun c
 from __future__ import annotations
 
 import math
+import shutil
 import time
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -45,8 +46,10 @@ from typing import Any
 from cdadt.adapter.drivers.provenance_record import resume_provenance
 from cdadt.adapter.drivers.sweep_plan import PointResult, SweepOutcome, SweepPlan, design_points, wing_span
 from cdadt.adapter.drivers.sweep_record import (
+    PLAN_FILE,
     POINT,
     PendingPoints,
+    check_record,
     comm_self,
     doe_problem,
     parts_directory,
@@ -64,6 +67,7 @@ __all__ = [
     "PointResult",
     "SweepOutcome",
     "SweepPlan",
+    "check_record",
     "comm_self",
     "design_points",
     "fly_point",
@@ -73,7 +77,6 @@ __all__ = [
     "world_communicator",
 ]
 
-_PLAN = "plan.json"
 Progress = Callable[[str], None]
 
 
@@ -137,6 +140,7 @@ def run_sweep(
         (unless ``force``), or a model no mission can fly, before any point is flown.
     """
     say = progress or (lambda line: None)
+    new = plan is not None
     rank, size = (0, 1) if comm is None else (comm.rank, comm.size)
     start = time.perf_counter()
     shared = None
@@ -167,11 +171,17 @@ def run_sweep(
     if mine:
         segment_file = parts_directory(record) / f"segment-{segment}.rank-{rank}.db"
         points = PendingPoints(plan.points, mine)
-        problem = doe_problem(bands, evaluate, points, segment_file, self_comm, clock.tick, (provenance, ()))
         try:
-            problem.run_driver()
-        finally:
-            problem.cleanup()
+            problem = doe_problem(bands, evaluate, points, segment_file, self_comm, clock.tick, (provenance, ()))
+            try:
+                problem.run_driver()
+            finally:
+                problem.cleanup()
+        except Exception:
+            if new and size == 1 and not read_points(segment_files(record), bands):
+                # A sweep that failed before its first point is no sweep to resume: leave nothing behind.
+                shutil.rmtree(parts_directory(record), ignore_errors=True)
+            raise
     if comm is not None:
         comm.barrier()
     if rank != 0:
@@ -197,21 +207,19 @@ def _prepare(
 ) -> tuple[SweepPlan, set[int], int, dict[str, Any], list[dict[str, Any]]]:
     """On rank 0: write or read the plan, find the recorded points, the next segment and the provenances."""
     parts = parts_directory(record)
-    plan_file = parts / _PLAN
+    plan_file = parts / PLAN_FILE
     if plan is None:
-        if not plan_file.is_file():
-            raise CaseError(
-                f"--resume {record}: no sweep plan at {plan_file}; was the sweep started with --record {record}?"
-            )
-        plan = SweepPlan.load(plan_file)
+        plan = check_record(record, resume=True)
+        assert plan is not None
     else:
-        if plan_file.exists() or record.exists():
-            raise CaseError(
-                f"{record} already has a sweep: finish it with --resume {record}, or remove {record} and {parts}"
-            )
+        check_record(record, resume=False)
         resolve_model(plan.case().model, plan.source)  # a model no mission can fly: refused before the record
         parts.mkdir(parents=True)
-        plan.save(plan_file)
+        try:
+            plan.save(plan_file)
+        except BaseException:
+            shutil.rmtree(parts, ignore_errors=True)  # a plan half written is no sweep to resume
+            raise
     segments = segment_files(record)
     done = set(read_points(segments, plan.settings.bands))
     segment = 1 + max((segment_order(path)[0] for path in segments), default=-1)

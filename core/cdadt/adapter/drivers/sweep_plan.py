@@ -20,9 +20,10 @@ import numpy as np
 import openmdao.api as om
 from openmdao.utils.units import convert_units
 
-from cdadt.adapter.solve.study import check_units
+from cdadt.adapter.solve.study import OpenMDAOUnits, check_units, resolve_model
 from cdadt.cases import Case, CaseError, parse_case
 from cdadt.cases.sweep import SweepBand, SweepLimits, SweepSettings
+from cdadt.cases.validation import check_band
 from cdadt.schema import WING_AREA, WING_ASPECT_RATIO
 
 __all__ = ["PointResult", "SweepOutcome", "SweepPlan", "design_points", "wing_span"]
@@ -106,7 +107,9 @@ class SweepPlan:
             If the case or the sweep settings cannot be flown.
         """
         plan = cls(table, source, settings.validated(), ())
-        check_units(plan.case())
+        case = plan.case()
+        resolve_model(case.model, source)  # an unknown model is the sweep's refusal, not every point's failure
+        check_units(case)
         _check_band_units(settings.bands, source)
         plan = replace(plan, points=tuple(design_points(plan.settings)))
         for index, point in enumerate(plan.points):
@@ -142,20 +145,45 @@ class SweepPlan:
 
     @classmethod
     def load(cls, path: Path) -> SweepPlan:
-        """Read a plan written by :meth:`save`."""
-        document = json.loads(path.read_text())
-        raw = document["settings"]
-        settings = SweepSettings(
-            **{
-                **raw,
-                "bands": tuple(
-                    SweepBand(**{**band, "values": None if band["values"] is None else tuple(band["values"])})
-                    for band in raw["bands"]
-                ),
-                "limits": SweepLimits(**raw["limits"]),
-            }
-        )
-        return cls(document["table"], document["source"], settings, tuple(document["points"]))
+        """Read a plan written by :meth:`save`.
+
+        Raises
+        ------
+        CaseError
+            Naming the file, when it is not a plan this module wrote (damaged, truncated,
+            foreign) or its case no longer validates.
+        """
+        try:
+            document = json.loads(path.read_text())
+            raw = document["settings"]
+            settings = SweepSettings(
+                **{
+                    **raw,
+                    "bands": tuple(
+                        SweepBand(**{**band, "values": None if band["values"] is None else tuple(band["values"])})
+                        for band in raw["bands"]
+                    ),
+                    "limits": SweepLimits(**raw["limits"]),
+                }
+            )
+            points = tuple({str(name): float(value) for name, value in point.items()} for point in document["points"])
+            plan = cls(document["table"], str(document["source"]), settings.validated(), points)
+            if any(set(point) != {band.name for band in settings.bands} for point in points):
+                raise ValueError("its points do not name the swept inputs")
+            plan.case()  # an edited plan whose case no longer validates is not flown point after point
+        except CaseError as exc:
+            raise CaseError(f"the sweep plan {path} holds a case that cannot be flown: {exc}") from None
+        except OSError as exc:
+            raise CaseError(f"the sweep plan {path} cannot be read: {exc.strerror or exc}") from None
+        except UnicodeDecodeError:
+            raise CaseError(f"the sweep plan {path} is not text: it is damaged or not a cdadt sweep plan") from None
+        except json.JSONDecodeError as exc:
+            raise CaseError(f"the sweep plan {path} is damaged (not JSON: {exc})") from None
+        except KeyError as exc:
+            raise CaseError(f"the sweep plan {path} is not a cdadt sweep plan: it has no {exc}") from None
+        except (TypeError, ValueError, AttributeError) as exc:
+            raise CaseError(f"the sweep plan {path} is damaged or not a cdadt sweep plan: {exc}") from None
+        return plan
 
 
 @dataclass(frozen=True)
@@ -220,15 +248,6 @@ def wing_span(case: Case) -> float:
 
 
 def _check_band_units(bands: Sequence[SweepBand], source: str) -> None:
-    from openmdao.utils.units import is_compatible, valid_units
-
-    from cdadt.cases import AIRCRAFT_INPUTS
-
     for band in bands:
-        expected = AIRCRAFT_INPUTS[band.name]
-        key = f"{source}: sweep.vary.{band.name}.units"
-        if expected is None:
-            if band.units is not None:
-                raise CaseError(f"{key}: {band.name} is dimensionless and takes no units, got {band.units!r}")
-        elif not valid_units(band.units) or not is_compatible(band.units, expected):
-            raise CaseError(f"{key}: {band.units!r} cannot be converted to {expected!r}")
+        bounds = band.values if band.values is not None else (band.lower, band.upper)
+        check_band(f"{source}: sweep.vary.{band.name}", band.name, bounds, band.units, OpenMDAOUnits)
