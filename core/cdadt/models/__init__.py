@@ -10,12 +10,13 @@ from cdadt.models.errors import LoadsError
 from cdadt.models.loads import AerodynamicLoads, FlightCondition
 from cdadt.models.planform import Planform, TrapezoidalPlanform, WingSection
 
-API_VERSION: tuple[int, int] = (1, 0)
+API_VERSION: tuple[int, int] = (1, 1)
 """The version of what a model author relies on: the hook, this API and the conformance check ids.
 
 ``(major, minor)``. A minor increase only adds (an optional class attribute, a check, a
 name); a major increase may remove or change, and only what was deprecated for at least one
-minor release before. See "Stability" in the documentation's *Writing a model*.
+minor release before. See "Stability" in the documentation's *Writing a model*. 1.1 added
+:attr:`AerodynamicLoads.CHECK_OPTIONS` and the checks of :data:`cdadt.conformance.suite.INTRODUCED`.
 """
 
 __all__ = [

@@ -141,6 +141,18 @@ class AerodynamicLoads(abc.ABC):
     options: ClassVar[Mapping[str, Any]] = MappingProxyType({})
     """The settings in force for this class: :attr:`OPTIONS` unless :meth:`configured` changed them."""
 
+    CHECK_OPTIONS: ClassVar[tuple[Mapping[str, Any], ...]] = ()
+    """Representative non-default configurations the conformance suite also checks. Default: none.
+
+    A tuple of option mappings, each changing some :attr:`OPTIONS` from their defaults and
+    accepted by :meth:`configured`, e.g. ``({"panels": 4},)``. ``cdadt check`` checks the model
+    at its defaults and at every one of these, each as ``configured(**variant)``; choose the
+    settings whose code paths the defaults do not take (another spacing, a switched-off term,
+    a coarse grid), cheap enough to check. A model with :attr:`OPTIONS` and no variant gets a
+    warning from check ``option_variants`` (a failure under ``--strict``): an option that
+    scales the drag but not its gradients passes every check at the defaults.
+    """
+
     ENVELOPE: ClassVar[Mapping[str, tuple[float, float]]] = MappingProxyType({})
     """Where the model is valid: name -> ``(lowest, highest)``, closed. Default: no statement.
 

@@ -79,6 +79,10 @@ class KornWaveLoads(AerodynamicLoads):
     DRAG_DEPENDS_ON: ClassVar[tuple[str, ...]] = ("CL", "CD0", "sweep", "mach")
     """Quarter-chord sweep enters through cos(sweep) alone: no aspect ratio, taper or area."""
     OPTIONS: ClassVar[Mapping[str, Any]] = {"technology_factor": 0.95, "thickness_to_chord": 0.12}
+    CHECK_OPTIONS: ClassVar[tuple[Mapping[str, Any], ...]] = (
+        # A NACA 6-series section, thicker: the drag rise starts lower, over more of the panel.
+        {"technology_factor": 0.87, "thickness_to_chord": 0.15},
+    )
 
     def __init__(self, zero_lift_drag: ArrayLike) -> None:
         self._zero_lift_drag = finite_vector("zero_lift_drag", zero_lift_drag, LoadsError)

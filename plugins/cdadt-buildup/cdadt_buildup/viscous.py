@@ -50,6 +50,7 @@ class ViscousLiftLoads(AerodynamicLoads):
     model_name: ClassVar[str] = "viscous_lift"
     DRAG_DEPENDS_ON: ClassVar[tuple[str, ...]] = ("CL", "CD0")
     OPTIONS: ClassVar[Mapping[str, Any]] = {"factor": 0.38}
+    CHECK_OPTIONS: ClassVar[tuple[Mapping[str, Any], ...]] = ({"factor": 0.25},)
     ENVELOPE: ClassVar[Mapping[str, tuple[float, float]]] = {"CL": (0.0, 1.2)}
     """The clean wing's attached-flow range the correlation describes, to about its clean maximum
     lift. A flapped takeoff (rotation at CL ~2.5 in OpenConcept's mission) lies beyond: there the

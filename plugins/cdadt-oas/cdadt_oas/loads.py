@@ -20,6 +20,7 @@ import math
 from collections import OrderedDict
 from collections.abc import Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any, ClassVar
 
 import numpy as np
@@ -191,12 +192,23 @@ class OpenAeroStructLoads(AerodynamicLoads):
         "thickness_to_chord": 0.12,
     }
 
+    CHECK_OPTIONS: ClassVar[tuple[Mapping[str, Any], ...]] = (
+        # The other branch of every switch, on a small mesh: incompressible (no Mach samples), the
+        # wave drag on, cosine spacing.
+        {"chordwise_panels": 2, "spanwise_panels": 6, "spacing": "cosine", "compressible": False, "with_wave": True},
+    )
+    ENVELOPE: ClassVar[Mapping[str, tuple[float, float]]] = MappingProxyType({"mach": (0.0, 0.9)})
+    """Compressible: the Mach numbers solved, from the first to the last of ``mach_samples``."""
+
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
         # configured() makes a subclass per option set: declare Mach exactly when CD moves with it.
         shape = ("CL", "CD0", *_SHAPE_NAMES)
         moves_with_mach = cls.options["compressible"] or cls.options["with_wave"]
         cls.DRAG_DEPENDS_ON = (*shape, "mach") if moves_with_mach else shape
+        samples = cls.options["mach_samples"]
+        compressible = cls.options["compressible"]
+        cls.ENVELOPE = MappingProxyType({"mach": (float(samples[0]), float(samples[-1]))} if compressible else {})
 
     def __init__(self, zero_lift_drag: ArrayLike, workspace: OASWorkspace) -> None:
         self._zero_lift_drag = finite_vector("zero_lift_drag", zero_lift_drag, LoadsError)

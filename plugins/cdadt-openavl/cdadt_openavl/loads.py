@@ -230,6 +230,19 @@ class OpenAVLLoads(AerodynamicLoads):
         "spanwise_panels": lattice.DEFAULT_NSPAN,
         "mach_samples": lattice.chebyshev_samples(0.0, lattice.MACH_MAX, 9),
     }
+    CHECK_OPTIONS: ClassVar[tuple[Mapping[str, Any], ...]] = (
+        # A coarse lattice interpolated from five samples over a narrower range: other panel counts,
+        # another polynomial in beta, an envelope that ends below the panel's Mach 0.9.
+        {"chordwise_panels": 3, "spanwise_panels": 8, "mach_samples": lattice.chebyshev_samples(0.0, 0.85, 5)},
+    )
+    ENVELOPE: ClassVar[Mapping[str, tuple[float, float]]] = MappingProxyType({"mach": (0.0, lattice.MACH_MAX)})
+    """The Mach numbers solved: from the first to the last of ``mach_samples`` (outside, a LoadsError)."""
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        # configured() makes a subclass per option set: its envelope is its own Mach samples' range.
+        samples = cls.options["mach_samples"]
+        cls.ENVELOPE = MappingProxyType({"mach": (float(samples[0]), float(samples[-1]))})
 
     def __init__(self, zero_lift_drag: ArrayLike, workspace: LatticeWorkspace) -> None:
         self._zero_lift_drag = finite_vector("zero_lift_drag", zero_lift_drag, LoadsError)
