@@ -207,17 +207,18 @@ def test_parabolic_polar_passes_every_check_without_warning():
 
 
 # The adapter check installs the model and runs check_partials, so a wrong model derivative is a
-# wrong adapter partial too: both belong to the derivative family.
+# wrong adapter partial too, and its integral between the samples is wrong: all three belong to
+# the derivative family (between_samples, new in API 1.1, reports as a warning).
 @pytest.mark.parametrize(
     ("model", "failing", "warning", "phrase"),
     [
-        (WrongDerivative, {"gradient_accuracy", "adapter_partials"}, set(), "d CD/d AR is off by"),
+        (WrongDerivative, {"gradient_accuracy", "adapter_partials"}, {"between_samples"}, "d CD/d AR is off by"),
         (UnderDeclared, {"sparsity"}, set(), "drag_gradients()['AR']"),
         (UndeclaredMach, {"sparsity"}, set(), "CD moves with mach"),
         (OverDeclared, set(), {"sparsity"}, "over-declared"),
         (ReplacedWorkspace, {"workspace"}, set(), "_workspace = dict"),
         (SharedWorkspace, {"workspace"}, set(), "same object twice"),
-        (LengthMismatch, {"coefficients_shape"}, set(), "returned 1 points for a condition of 4"),
+        (LengthMismatch, {"coefficients_shape"}, set(), "returned 1 points for a condition of 8"),
         (OverriddenDrag, {"drag_not_overridden"}, set(), "drag is replaced"),
         (NanOnBadInput, {"bad_input"}, set(), "ZeroDivisionError"),
         (NonDeterministic, {"determinism"}, set(), "changed the bits"),

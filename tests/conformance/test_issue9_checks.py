@@ -253,7 +253,12 @@ def outcome(model):
         (TinyNoise, {"determinism"}, set(), "changed the bits"),
         (SinglePrecision, {"double_precision"}, set(), "float32"),
         (Float32Drag, {"double_precision"}, set(), "is a float32 number: CD is computed in float32"),
-        (SweepPerRadian, {"gradient_accuracy", "adapter_partials"}, set(), "per radian instead of per degree?"),
+        (
+            SweepPerRadian,
+            {"gradient_accuracy", "adapter_partials"},
+            {"between_samples"},
+            "per radian instead of per degree?",
+        ),
         (BroadcastsCD0, {"bad_input"}, set(), "numpy's own ValueError"),
         (TaperBump, {"gradient_accuracy"}, set(), "wing rectangular"),
         (UnguardedCorrelation, set(), {"physical_drag"}, "below CD0 on wing aspect_ratio=200"),

@@ -8,15 +8,19 @@ import numpy as np
 
 from cdadt.conformance.evaluation import (
     build,
+    build_wing,
     coefficients_of,
     coefficients_problem,
     fail,
     gradients_problem,
     identity_keys,
     kept_state,
+    observe,
+    remember,
 )
 from cdadt.conformance.outcomes import CheckSkipped
 from cdadt.conformance.panel import CD_FLOOR, NAME_SCALES, PanelWing, panel_wings
+from cdadt.conformance.subject import run_workspace
 from cdadt.models import AerodynamicLoads, FlightCondition, Planform, TrapezoidalPlanform
 
 __all__ = [
@@ -45,12 +49,20 @@ def _observe(
     built: AerodynamicLoads, model: type[AerodynamicLoads], condition: FlightCondition, planform: Planform
 ) -> dict[str, np.ndarray]:
     """Return the six coefficients and, when they are well formed, the gradients, by name."""
-    observed = {
-        f"coefficient {name}": value for name, value in coefficients_of(built, condition, planform).as_dict().items()
-    }
-    gradients = built.drag_gradients(condition, planform)
+    coefficients = coefficients_of(built, condition, planform)
+    return _observed(coefficients, built.drag_gradients(condition, planform), model, condition)
+
+
+def _observed(
+    coefficients: object, gradients: object, model: type[AerodynamicLoads], condition: FlightCondition
+) -> dict[str, np.ndarray]:
+    """Return what :func:`_observe` returns, from the results of the two calls."""
+    problem = coefficients_problem(coefficients, condition)
+    if problem:
+        raise CheckSkipped(f"{problem} (judged by check coefficients_shape)")
+    observed = {f"coefficient {name}": value for name, value in coefficients.as_dict().items()}  # type: ignore[attr-defined]
     if gradients_problem(gradients, model, condition) is None:
-        observed.update({f"gradient {name}": np.asarray(value, dtype=float) for name, value in gradients.items()})
+        observed.update({f"gradient {name}": np.asarray(value, dtype=float) for name, value in gradients.items()})  # type: ignore[attr-defined]
     return observed
 
 
@@ -188,7 +200,7 @@ def check_workspace(model: type[AerodynamicLoads]) -> None:
 
 def check_coefficients_shape(model: type[AerodynamicLoads]) -> None:
     """``coefficients`` returns AeroCoefficients with as many points as the condition, for one and for many."""
-    store = model.new_workspace()  # one per check, as a study would: a lattice pays each wing once
+    store = run_workspace(model)  # the run's one store, as a study has one: a lattice pays each wing once
     wing = _wings(model, 1)[0]
     built = build(model, wing.planform, workspace=store)
     condition = wing.condition
@@ -219,7 +231,7 @@ def check_points_independent(model: type[AerodynamicLoads]) -> None:
 
 def check_drag_force(model: type[AerodynamicLoads]) -> None:
     """``drag`` equals CD * dynamic pressure * reference area at every point."""
-    store = model.new_workspace()  # one per check, as a study would: a lattice pays each wing once
+    store = run_workspace(model)  # the run's one store, as a study has one: a lattice pays each wing once
     for wing in _wings(model):
         condition = wing.condition
         built = build(model, wing.planform, workspace=store)
@@ -232,14 +244,17 @@ def check_drag_force(model: type[AerodynamicLoads]) -> None:
 
 def check_gradient_keys(model: type[AerodynamicLoads]) -> None:
     """``drag_gradients`` returns every required name, each finite with CL's shape, for one and many points."""
-    store = model.new_workspace()  # one per check, as a study would: a lattice pays each wing once
+    store = run_workspace(model)  # the run's one store, as a study has one: a lattice pays each wing once
     for wing in _wings(model):
         condition = wing.condition
         built = build(model, wing.planform, workspace=store)
-        for points in (condition[0], condition):
-            problem = gradients_problem(built.drag_gradients(points, wing.planform), model, points)
-            if problem:
-                raise AssertionError(f"on wing {wing.label} at {len(points)} point(s): {problem}")
+        problem = gradients_problem(built.drag_gradients(condition[0], wing.planform), model, condition[0])
+        if problem:
+            raise AssertionError(f"on wing {wing.label} at 1 point(s): {problem}")
+        _, gradients = observe(model, wing, store)  # the whole condition: shared with the derivative checks
+        problem = gradients_problem(gradients, model, condition)
+        if problem:
+            raise AssertionError(f"on wing {wing.label} at {len(condition)} point(s): {problem}")
 
 
 def check_determinism(model: type[AerodynamicLoads]) -> None:
@@ -251,8 +266,10 @@ def check_determinism(model: type[AerodynamicLoads]) -> None:
     for wing in _wings(model, 2):
         condition = wing.condition
         store = model.new_workspace()
-        first = build(model, wing.planform, workspace=store)
-        expected = _observe(first, model, condition, wing.planform)
+        first = build_wing(model, wing, store)
+        coefficients = first.coefficients(condition, wing.planform)
+        gradients = first.drag_gradients(condition, wing.planform)
+        expected = _observed(coefficients, gradients, model, condition)
         rebuilds = (
             ("the same model evaluated again", None),
             ("a rebuild with the same workspace", store),
@@ -260,7 +277,8 @@ def check_determinism(model: type[AerodynamicLoads]) -> None:
             ("a rebuild with workspace=None", None),
         )
         for index, (label, workspace) in enumerate(rebuilds):
-            again = first if index == 0 else build(model, wing.planform, workspace=workspace)
+            again = first if index == 0 else build_wing(model, wing, workspace)
             differences = _differences(expected, _observe(again, model, condition, wing.planform), 0.0)
             if differences:
                 raise AssertionError(f"on wing {wing.label}, {label} changed the bits: {'; '.join(differences)}")
+        remember(model, wing, coefficients, gradients)  # a function of its inputs: the other checks may read it

@@ -6,6 +6,7 @@ rule's sentence into a failure.
 
 from __future__ import annotations
 
+from cdadt.conformance.subject import unchecked
 from cdadt.models import AerodynamicLoads, contract
 
 __all__ = [
@@ -31,6 +32,7 @@ def check_concrete_subclass(model: type[AerodynamicLoads]) -> None:
 
 def check_model_name(model: type[AerodynamicLoads]) -> None:
     """``model_name`` is a Python identifier and no other installed model claims it."""
+    model = unchecked(model)  # the class itself, not the run's counting subclass of it
     _fail_on(contract.model_name_problem(model))
     from cdadt.plugins import installed_models  # discovery loads every plugin: only when asked
 

@@ -1,8 +1,10 @@
 """Checks of the derivatives: accuracy against finite differences, and the truth of the sparsity.
 
 Both use the panel's fixed and random wings (:func:`~cdadt.conformance.panel.envelope_wings`),
-each at its four flight points, and one workspace for the whole check, so a lattice model pays
-each geometry once and every point rides in one vectorised condition.
+each at all its flight points, and one workspace for the whole check, so a lattice model pays
+each geometry once and every point rides in one vectorised condition; the unperturbed
+evaluation of each wing is shared with the other checks of the run
+(:func:`~cdadt.conformance.evaluation.observe`).
 The error measure and the tolerance are :mod:`cdadt.conformance.differences`'.
 """
 
@@ -24,12 +26,20 @@ from cdadt.conformance.differences import (
     reference_magnitude,
     relative_error,
 )
-from cdadt.conformance.evaluation import build, coefficients_of, fail, gradients_of
+from cdadt.conformance.evaluation import coefficients_problem, fail, gradients_problem, observe
 from cdadt.conformance.outcomes import CheckSkipped, ConformanceWarning, Measurement
 from cdadt.conformance.panel import CHECKED_NAMES, PanelWing, envelope_wings
+from cdadt.conformance.subject import run_workspace
 from cdadt.models import AerodynamicLoads, FlightCondition
 
-__all__ = ["GradientError", "check_gradient_accuracy", "check_sparsity", "gradient_errors", "unit_hint"]
+__all__ = [
+    "GradientError",
+    "base_evaluation",
+    "check_gradient_accuracy",
+    "check_sparsity",
+    "gradient_errors",
+    "unit_hint",
+]
 
 DEGREES_PER_RADIAN = 180.0 / np.pi
 
@@ -68,10 +78,19 @@ def _where(wing: PanelWing, condition: FlightCondition, index: int) -> str:
     )
 
 
-def _base(model: type[AerodynamicLoads], wing: PanelWing, condition: FlightCondition, workspace: object):
-    built = build(model, wing.planform, workspace=workspace)
-    cd = np.array(coefficients_of(built, condition, wing.planform).CD, dtype=float)
-    return cd, gradients_of(built, model, condition, wing.planform)
+def base_evaluation(
+    model: type[AerodynamicLoads], wing: PanelWing, workspace: object = None
+) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Return CD and the gradients on ``wing`` (remembered for the run); skip when they are malformed."""
+    coefficients, gradients = observe(model, wing, workspace)
+    problem = coefficients_problem(coefficients, wing.condition)
+    if problem:
+        raise CheckSkipped(f"{problem} (judged by check coefficients_shape)")
+    problem = gradients_problem(gradients, model, wing.condition)
+    if problem:
+        raise CheckSkipped(f"{problem} (judged by check gradient_keys)")
+    cd = np.array(coefficients.CD, dtype=float)  # type: ignore[union-attr]
+    return cd, {name: np.asarray(value, dtype=float) for name, value in gradients.items()}  # type: ignore[union-attr]
 
 
 def gradient_errors(
@@ -85,11 +104,12 @@ def gradient_errors(
     Parameters
     ----------
     model : type[AerodynamicLoads]
-        The model; one workspace from its ``new_workspace()`` serves every evaluation.
+        The model; one workspace serves every evaluation (the run's, for a checked model).
     wings : iterable of PanelWing, optional
         Where to evaluate. Default: the panel's fixed and random wings inside the model's envelope.
     condition : FlightCondition, optional
-        The flight points for every wing. Default: each wing's own.
+        The flight points for every wing (whose zero-lift drag must then be one value). Default:
+        each wing's own.
     steps : sequence of float
         Relative steps (see :func:`~cdadt.conformance.differences.finite_difference`).
 
@@ -99,19 +119,19 @@ def gradient_errors(
         One entry per name of ``DRAG_DEPENDS_ON`` the checks differentiate, in their order.
     """
     declared = [name for name in CHECKED_NAMES if name in model.DRAG_DEPENDS_ON]
-    workspace = model.new_workspace()
+    workspace = run_workspace(model)
     worst: dict[str, GradientError] = {}
     worst_by_step: dict[str, np.ndarray] = {}
     for wing in envelope_wings(model) if wings is None else wings:
         if condition is not None:
-            wing = PanelWing(wing.label, wing.planform, condition)
-        cd, gradients = _base(model, wing, wing.condition, workspace)
+            if np.ndim(wing.zero_lift_drag) != 0:
+                raise ValueError(f"wing {wing.label} has a zero-lift drag per point: give no other condition")
+            wing = replace(wing, condition=condition)
+        cd, gradients = base_evaluation(model, wing, workspace)
         points = wing.condition
         for name in declared:
-            reference = reference_magnitude(name, input_value(name, wing.planform, points), len(points))
-            estimates = np.array(
-                [finite_difference(model, wing.planform, points, name, step, cd, workspace) for step in steps]
-            )
+            reference = reference_magnitude(name, input_value(name, wing), len(points))
+            estimates = np.array([finite_difference(model, wing, name, step, cd, workspace) for step in steps])
             errors = np.array([relative_error(gradients[name], estimate, reference) for estimate in estimates])
             worst_by_step[name] = np.maximum(worst_by_step.get(name, 0.0), errors.max(axis=1))
             best_step = np.argmin(errors, axis=0)
@@ -174,18 +194,18 @@ def check_sparsity(model: type[AerodynamicLoads]) -> None:
     undeclared = [name for name in CHECKED_NAMES if name not in declared]
     maybe_unused = {name for name in CHECKED_NAMES if name in declared}
     problems: dict[str, str] = {}
-    workspace = model.new_workspace()
+    workspace = run_workspace(model)
     for wing in envelope_wings(model):
         condition = wing.condition
-        cd, gradients = _base(model, wing, condition, workspace)
+        cd, gradients = base_evaluation(model, wing, workspace)
 
-        def effect(name: str, cd=cd, wing=wing, condition=condition) -> np.ndarray:
-            return finite_difference(model, wing.planform, condition, name, EFFECT_STEP, cd, workspace)
+        def effect(name: str, cd=cd, wing=wing) -> np.ndarray:
+            return finite_difference(model, wing, name, EFFECT_STEP, cd, workspace)
 
         for name in undeclared:
             if name in problems:
                 continue
-            reference = reference_magnitude(name, input_value(name, wing.planform, condition), len(condition))
+            reference = reference_magnitude(name, input_value(name, wing), len(condition))
             if name in gradients and np.any(gradients[name] != 0.0):
                 index = int(np.flatnonzero(gradients[name] != 0.0)[0])
                 problems[name] = (
@@ -201,7 +221,7 @@ def check_sparsity(model: type[AerodynamicLoads]) -> None:
                     f"declare it{' and drag_gradients() returns no derivative for it' if name not in gradients else ''}"
                 )
         for name in sorted(maybe_unused):
-            reference = reference_magnitude(name, input_value(name, wing.planform, condition), len(condition))
+            reference = reference_magnitude(name, input_value(name, wing), len(condition))
             if not np.all(negligible(gradients[name], reference)) or not np.all(negligible(effect(name), reference)):
                 maybe_unused.discard(name)
     if problems:

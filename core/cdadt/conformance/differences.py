@@ -16,27 +16,25 @@ by a fraction of itself fails however small it is in absolute terms.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
-from cdadt.conformance.evaluation import build, coefficients_of
-from cdadt.conformance.panel import (
-    CD_FLOOR,
-    LOWER_BOUNDS,
-    NAME_SCALES,
-    PANEL_SPAN_EFFICIENCY,
-    PANEL_ZERO_LIFT_DRAG,
-)
-from cdadt.models import AerodynamicLoads, FlightCondition, TrapezoidalPlanform
+from cdadt.conformance.evaluation import build_wing, coefficients_of
+from cdadt.conformance.panel import CD_FLOOR, LOWER_BOUNDS, NAME_SCALES, PanelWing, checked_envelope
+from cdadt.models import AerodynamicLoads, TrapezoidalPlanform
 
 __all__ = [
     "EFFECT_STEP",
     "GRADIENT_RTOL",
     "RELATIVE_STEPS",
+    "domain",
     "finite_difference",
     "input_value",
     "negligible",
     "reference_magnitude",
     "relative_error",
+    "with_input",
 ]
 
 GRADIENT_RTOL = 1e-5
@@ -53,17 +51,19 @@ EFFECT_STEP = 1e-3
 """Step used to ask whether an input moves CD at all (the sparsity check)."""
 
 _PLANFORM_FIELDS = {"area": "area", "AR": "aspect_ratio", "sweep": "sweep", "taper": "taper"}
+_ENVELOPED = ("CL", "mach", "altitude", "area", "AR", "sweep", "taper")
 
 
-def input_value(name: str, planform: TrapezoidalPlanform, condition: FlightCondition) -> np.ndarray:
-    """Return the panel's value of ``name``: one per point for CL, Mach and altitude, else a scalar."""
+def input_value(name: str, wing: PanelWing) -> np.ndarray:
+    """Return the wing's value of ``name``: one per point for CL, Mach, altitude and a per-point CD0, else a scalar."""
+    condition = wing.condition
     if name in ("CL", "mach", "altitude"):
         return np.array(getattr(condition, name), dtype=float)
     if name == "e":
-        return np.array(PANEL_SPAN_EFFICIENCY)
+        return np.array(wing.span_efficiency, dtype=float)
     if name == "CD0":
-        return np.array(PANEL_ZERO_LIFT_DRAG)
-    return np.array(getattr(planform, _PLANFORM_FIELDS[name]), dtype=float)
+        return np.array(wing.zero_lift_drag, dtype=float)
+    return np.array(getattr(wing.planform, _PLANFORM_FIELDS[name]), dtype=float)
 
 
 def reference_magnitude(name: str, value: np.ndarray, points: int) -> np.ndarray:
@@ -71,58 +71,74 @@ def reference_magnitude(name: str, value: np.ndarray, points: int) -> np.ndarray
     return np.broadcast_to(np.maximum(np.abs(value), NAME_SCALES[name]), (points,))
 
 
-def drag_coefficient_with(
-    model: type[AerodynamicLoads],
-    planform: TrapezoidalPlanform,
-    condition: FlightCondition,
-    name: str,
-    value: np.ndarray,
-    workspace: object,
-) -> np.ndarray:
-    """Return CD at every point with input ``name`` set to ``value``; the model is rebuilt."""
-    span_efficiency, zero_lift_drag = PANEL_SPAN_EFFICIENCY, PANEL_ZERO_LIFT_DRAG
+def with_input(wing: PanelWing, name: str, value: np.ndarray | float) -> PanelWing:
+    """Return ``wing`` with input ``name`` set to ``value`` (per point for the condition's and CD0)."""
     if name in ("CL", "mach", "altitude"):
-        condition = condition.replace(**{name: value})
-    elif name == "e":
-        span_efficiency = float(value)
-    elif name == "CD0":
-        zero_lift_drag = float(value)
-    else:
-        numbers = {field: getattr(planform, field) for field in _PLANFORM_FIELDS.values()}
-        numbers[_PLANFORM_FIELDS[name]] = float(value)
-        planform = TrapezoidalPlanform(**numbers)
-    built = build(model, planform, span_efficiency=span_efficiency, zero_lift_drag=zero_lift_drag, workspace=workspace)
-    return np.array(coefficients_of(built, condition, planform).CD, dtype=float)
+        return replace(wing, condition=wing.condition.replace(**{name: value}))
+    if name == "e":
+        return replace(wing, span_efficiency=float(value))
+    if name == "CD0":
+        array = np.asarray(value, dtype=float)
+        return replace(wing, zero_lift_drag=float(array) if array.ndim == 0 else array)
+    numbers = {field: getattr(wing.planform, field) for field in _PLANFORM_FIELDS.values()}
+    numbers[_PLANFORM_FIELDS[name]] = float(value)
+    return replace(wing, planform=TrapezoidalPlanform(**numbers))
+
+
+def drag_coefficient_with(
+    model: type[AerodynamicLoads], wing: PanelWing, name: str, value: np.ndarray, workspace: object
+) -> np.ndarray:
+    """Return CD at every point of ``wing`` with input ``name`` set to ``value``; the model is rebuilt."""
+    changed = with_input(wing, name, value)
+    built = build_wing(model, changed, workspace)
+    return np.array(coefficients_of(built, changed.condition, changed.planform).CD, dtype=float)
 
 
 def finite_difference(
     model: type[AerodynamicLoads],
-    planform: TrapezoidalPlanform,
-    condition: FlightCondition,
+    wing: PanelWing,
     name: str,
     relative_step: float,
     base_cd: np.ndarray,
     workspace: object = None,
 ) -> np.ndarray:
-    """Return dCD/d``name`` at every point by a second-order finite difference.
+    """Return dCD/d``name`` at every point of ``wing`` by a second-order finite difference.
 
-    Central where the step stays inside the input's domain; the one-sided second-order formula
-    ``(-3 f0 + 4 f1 - f2) / 2h`` where it would not (Mach 0 cannot step to a negative Mach).
+    Central where the step stays inside the input's domain (:func:`domain`); the one-sided
+    second-order formula ``(-3 f0 + 4 f1 - f2) / 2h``, stepping inward, where it would not (Mach
+    0 cannot step to a negative Mach, nor Mach 0.9 beyond a lattice's last Mach sample).
     Perturbing all points of a vectorised condition at once is valid because the points are
     independent, which check ``points_independent`` verifies.
     """
-    x = input_value(name, planform, condition)
+    x = input_value(name, wing)
     step = relative_step * np.maximum(np.abs(x), NAME_SCALES[name])
-    bound = LOWER_BOUNDS.get(name)
-    central = np.ones(x.shape, dtype=bool) if bound is None else (x - step > bound)
-    low = np.where(central, x - step, x + step)
-    high = np.where(central, x + step, x + 2.0 * step)
-    f_low = drag_coefficient_with(model, planform, condition, name, low, workspace)
-    f_high = drag_coefficient_with(model, planform, condition, name, high, workspace)
+    low_bound, high_bound = domain(model, name)
+    forward = x - step <= low_bound
+    backward = ~forward & (x + step >= high_bound)
+    central = ~forward & ~backward
+    # Central: x -/+ h. Forward (at a lower bound): x + h, x + 2h. Backward (at an upper one): x - h, x - 2h.
+    near = np.where(central, x - step, np.where(forward, x + step, x - step))
+    far = np.where(central, x + step, np.where(forward, x + 2.0 * step, x - 2.0 * step))
+    f_near = drag_coefficient_with(model, wing, name, near, workspace)
+    f_far = drag_coefficient_with(model, wing, name, far, workspace)
     # Divide by the steps actually represented in floating point, not the ones intended.
-    centred = (f_high - f_low) / (high - low)
-    one_sided = (-3.0 * base_cd + 4.0 * f_low - f_high) / (high - x)
+    centred = (f_far - f_near) / (far - near)
+    one_sided = (-3.0 * base_cd + 4.0 * f_near - f_far) / (far - x)
     return np.where(central, centred, one_sided)
+
+
+def domain(model: type[AerodynamicLoads], name: str) -> tuple[float, float]:
+    """Return where a difference of ``name`` may step: its physical lower bound and the model's ENVELOPE.
+
+    A model may refuse outside its envelope (a lattice solved at Mach samples up to 0.9 refuses
+    Mach 0.909), so a difference at the envelope's edge steps inward, one-sided.
+    """
+    low, high = LOWER_BOUNDS.get(name, -np.inf), np.inf
+    if name in _ENVELOPED:
+        bounds = checked_envelope(model).get(name)
+        if bounds is not None:
+            low, high = max(low, bounds[0]), bounds[1]
+    return low, high
 
 
 def relative_error(analytic: np.ndarray, estimate: np.ndarray, reference: np.ndarray) -> np.ndarray:

@@ -16,10 +16,12 @@ import numpy as np
 
 from cdadt.conformance.outcomes import CheckSkipped
 from cdadt.conformance.panel import PANEL_SPAN_EFFICIENCY, PANEL_ZERO_LIFT_DRAG, PanelWing, panel_wings
+from cdadt.conformance.subject import run_state
 from cdadt.models import AeroCoefficients, AerodynamicLoads, FlightCondition, Planform, TrapezoidalPlanform
 
 __all__ = [
     "build",
+    "build_wing",
     "coefficients_of",
     "coefficients_problem",
     "fail",
@@ -29,6 +31,8 @@ __all__ = [
     "identity_keys",
     "kept_state",
     "nondeterminism",
+    "observe",
+    "remember",
     "required_gradient_names",
     "single_precision",
     "unreliable",
@@ -47,6 +51,57 @@ def build(
     return model.build(
         planform=planform, span_efficiency=span_efficiency, zero_lift_drag=zero_lift_drag, workspace=workspace
     )
+
+
+def build_wing(model: type[AerodynamicLoads], wing: PanelWing, workspace: object = None) -> AerodynamicLoads:
+    """Build ``model`` on ``wing`` with the wing's own span efficiency and zero-lift drag."""
+    return build(
+        model,
+        wing.planform,
+        span_efficiency=wing.span_efficiency,
+        zero_lift_drag=wing.zero_lift_drag,
+        workspace=workspace,
+    )
+
+
+def _memo_key(wing: PanelWing) -> tuple:
+    cd0 = np.asarray(wing.zero_lift_drag, dtype=float)
+    condition = tuple(np.asarray(v).tobytes() for v in wing.condition.as_dict().values())
+    return (wing.planform.key, float(wing.span_efficiency), cd0.shape, cd0.tobytes(), condition)
+
+
+def observe(model: type[AerodynamicLoads], wing: PanelWing, workspace: object = None) -> tuple[object, object]:
+    """Return what ``coefficients`` and ``drag_gradients`` return on ``wing``, built with its arguments.
+
+    Remembered for the rest of the run (in the checked model's
+    :class:`~cdadt.conformance.subject.RunState`) by the exact numbers evaluated, so the checks
+    that only read a wing's drag and gradients share one evaluation: for a lattice, one
+    derivative solve per panel wing per run. Sound because the model is a function of its
+    inputs, which check ``determinism`` establishes first (and the checks that compare numbers
+    skip when it does not hold). The checks about *how* a model evaluates (the workspace, the
+    order, the points) call it themselves.
+    """
+    state = run_state(model)
+    key = _memo_key(wing)
+    if state is not None and key in state.memo:
+        return state.memo[key]
+    built = build_wing(model, wing, workspace)
+    coefficients = built.coefficients(wing.condition, wing.planform)
+    gradients = built.drag_gradients(wing.condition, wing.planform)
+    if isinstance(gradients, Mapping):  # a copy: the model may reuse (and change) what it returned
+        gradients = {name: np.array(value, copy=True) for name, value in gradients.items()}
+    if state is not None:
+        state.memo[key] = (coefficients, gradients)
+    return coefficients, gradients
+
+
+def remember(model: type[AerodynamicLoads], wing: PanelWing, coefficients: object, gradients: object) -> None:
+    """Keep an evaluation a check made of ``model`` on ``wing`` (built with its arguments) for :func:`observe`."""
+    state = run_state(model)
+    if state is not None:
+        if isinstance(gradients, Mapping):
+            gradients = {name: np.array(value, copy=True) for name, value in gradients.items()}
+        state.memo.setdefault(_memo_key(wing), (coefficients, gradients))
 
 
 def coefficients_problem(result: object, condition: FlightCondition) -> str | None:

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import math
 import unittest
-from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass, field
 from typing import Any, Literal
 
 __all__ = [
+    "COVERAGE_NAMES",
     "STATUSES",
     "CheckResult",
     "CheckSkipped",
@@ -15,7 +17,23 @@ __all__ = [
     "ConformanceWarning",
     "Measurement",
     "Status",
+    "merge_coverage",
 ]
+
+COVERAGE_NAMES: tuple[str, ...] = (
+    "CL",
+    "mach",
+    "altitude",
+    "dynamic_pressure",
+    "area",
+    "AR",
+    "sweep",
+    "taper",
+    "e",
+    "CD0",
+)
+"""The inputs a report's ``coverage`` states: the flight condition's, the wing's, then the build arguments."""
+
 
 Status = Literal["passed", "failed", "warning", "skipped", "error"]
 
@@ -79,6 +97,14 @@ class CheckResult:
     worst_error, tolerance : float or None
         For a check that measures an error (the derivative checks) and did not fail: the worst
         error found and its tolerance. ``None`` otherwise.
+    evaluations : int
+        Calls of the model's ``coefficients`` and ``drag_gradients`` the check made (evaluations
+        it shared with an earlier check of the run are not repeated, and not counted).
+    points : int
+        Flight points those calls were asked for, summed over the calls.
+    coverage : dict of str to [float, float]
+        Every input's lowest and highest value over those calls
+        (:data:`~cdadt.conformance.subject.COVERAGE_NAMES`); empty when nothing was evaluated.
     """
 
     check: str
@@ -87,11 +113,15 @@ class CheckResult:
     seconds: float
     worst_error: float | None = None
     tolerance: float | None = None
+    evaluations: int = 0
+    points: int = 0
+    coverage: Mapping[str, Sequence[float]] = field(default_factory=dict)
 
     def as_dict(self) -> dict[str, Any]:
         """Return the record ``cdadt check --json`` prints for this check."""
         record = asdict(self)
         record["seconds"] = round(self.seconds, 4)
+        record["coverage"] = {name: [float(low), float(high)] for name, (low, high) in self.coverage.items()}
         return record
 
 
@@ -115,3 +145,23 @@ class ConformanceReport:
     def count(self, status: Status) -> int:
         """Return how many checks ended in ``status``."""
         return sum(result.status == status for result in self.results)
+
+    @property
+    def points(self) -> int:
+        """Flight points evaluated over every check (what each check's ``points`` sums to)."""
+        return sum(result.points for result in self.results)
+
+    @property
+    def coverage(self) -> dict[str, list[float]]:
+        """Every input's lowest and highest value evaluated by any check: ``{name: [lowest, highest]}``."""
+        return merge_coverage([result.coverage for result in self.results])
+
+
+def merge_coverage(coverages: list[Mapping[str, list[float]]]) -> dict[str, list[float]]:
+    """Return the union of several coverages: each input from its lowest to its highest."""
+    merged: dict[str, list[float]] = {}
+    for coverage in coverages:
+        for name, (low, high) in coverage.items():
+            old = merged.get(name, [math.inf, -math.inf])
+            merged[name] = [min(old[0], low), max(old[1], high)]
+    return {name: merged[name] for name in COVERAGE_NAMES if name in merged}

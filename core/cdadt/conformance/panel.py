@@ -16,12 +16,13 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
 
 from cdadt.conformance.outcomes import CheckSkipped
-from cdadt.models import AerodynamicLoads, FlightCondition, TrapezoidalPlanform
+from cdadt.models import AerodynamicLoads, CompositeLoads, FlightCondition, TrapezoidalPlanform
 from cdadt.models.envelope import envelope_problem, inside_envelope
 
 __all__ = [
@@ -29,13 +30,17 @@ __all__ = [
     "CHECKED_NAMES",
     "LOWER_BOUNDS",
     "NAME_SCALES",
+    "PANEL_ATTRIBUTE",
+    "PANEL_ENVELOPE",
     "PANEL_RANGES",
     "PANEL_SEED",
     "PANEL_SPAN_EFFICIENCY",
     "PANEL_ZERO_LIFT_DRAG",
     "RANDOM_WINGS",
     "PanelWing",
+    "checked_envelope",
     "envelope_wings",
+    "own_panel",
     "panel_condition",
     "panel_wings",
     "random_wings",
@@ -77,14 +82,21 @@ A step or an error is taken relative to ``max(|x|, scale)``, so an input that si
 LOWER_BOUNDS: dict[str, float] = {"mach": 0.0, "altitude": 0.0, "e": 0.0, "area": 0.0, "AR": 0.0, "taper": 0.0}
 """Where a central difference may not step below; a one-sided difference is used there instead."""
 
-# One row per point: Mach 0 to 0.8 with CL from zero to high lift, at altitudes and dynamic
-# pressures that roughly belong together (q = 0.7 p M^2 in the standard atmosphere).
+# One row per point: the envelope a sizing mission flies. The ground roll and rotation near the
+# takeoff CLmax (CL 1.9 to 2.2: OpenConcept's B738 rotates at 0.83 CLmax_TO with CLmax_TO 2.27),
+# the second segment, a push-over at negative lift, climb, cruise and a high, fast cruise to
+# Mach 0.9 and 13 km; dynamic pressures q = 0.7 p M^2 in the standard atmosphere.
 _POINTS = {
-    "CL": (0.6, 0.0, 0.35, 0.8),
-    "mach": (0.0, 0.3, 0.6, 0.8),
-    "altitude": (0.0, 3000.0, 7000.0, 11000.0),
-    "dynamic_pressure": (0.0, 4400.0, 10400.0, 10100.0),
+    "CL": (2.2, 1.9, 1.5, -0.3, 0.0, 0.6, 0.8, 0.45),
+    "mach": (0.0, 0.2, 0.25, 0.45, 0.3, 0.6, 0.8, 0.9),
+    "altitude": (0.0, 0.0, 500.0, 2000.0, 3000.0, 7000.0, 11000.0, 13000.0),
+    "dynamic_pressure": (0.0, 2800.0, 4200.0, 11300.0, 4400.0, 10300.0, 10100.0, 9400.0),
 }
+
+PANEL_ENVELOPE: Mapping[str, tuple[float, float]] = MappingProxyType(
+    {name: (min(_POINTS[name]), max(_POINTS[name])) for name in ("CL", "mach", "altitude")}
+)
+"""The flight envelope the panel's points span: CL -0.3 to 2.2, Mach 0 to 0.9, altitude 0 to 13 km."""
 
 # (label, area m^2, aspect ratio, quarter-chord sweep deg, taper)
 _WINGS = (
@@ -107,7 +119,7 @@ PANEL_RANGES: Mapping[str, tuple[float, float]] = {
     "AR": (3.0, 20.0),
     "sweep": (-10.0, 40.0),
     "taper": (0.1, 1.5),
-    "mach": (0.0, 0.85),
+    "mach": (0.0, 0.9),
 }
 """Where the random wings are drawn: area log-uniform (m²), the others uniform (sweep in degrees).
 
@@ -117,31 +129,71 @@ Intersected with a model's ENVELOPE where it states one.
 
 @dataclass(frozen=True)
 class PanelWing:
-    """One wing of the panel, its label in messages and the flight points it is evaluated at.
+    """One wing of the panel, its label in messages, the flight points and the build arguments.
 
-    ``condition`` defaults to :func:`panel_condition`'s four points.
+    ``condition`` defaults to :func:`panel_condition`'s points; ``span_efficiency`` and
+    ``zero_lift_drag`` (one value, or one per point) to the panel's. A case's flown wing
+    (``cdadt check --case``) carries the mission's own.
     """
 
     label: str
     planform: TrapezoidalPlanform
     condition: FlightCondition = field(default=None)  # type: ignore[assignment]
+    span_efficiency: float = PANEL_SPAN_EFFICIENCY
+    zero_lift_drag: float | np.ndarray = PANEL_ZERO_LIFT_DRAG
 
     def __post_init__(self) -> None:
         if self.condition is None:
             object.__setattr__(self, "condition", panel_condition())
 
+    def zero_lift_drag_at(self, keep: np.ndarray | slice) -> float | np.ndarray:
+        """Return the zero-lift drag of the points ``keep`` selects (one value stays one value)."""
+        if np.ndim(self.zero_lift_drag) == 0:
+            return self.zero_lift_drag
+        return np.asarray(self.zero_lift_drag, dtype=float)[keep]
+
+    def with_points(self, keep: np.ndarray | slice, label: str | None = None) -> PanelWing:
+        """Return this wing at the points ``keep`` selects (a boolean mask, indices or a slice)."""
+        kept = {name: np.atleast_1d(values[keep]) for name, values in self.condition.as_dict().items()}
+        return PanelWing(
+            self.label if label is None else label,
+            self.planform,
+            FlightCondition(**kept),
+            self.span_efficiency,
+            self.zero_lift_drag_at(keep),
+        )
+
+
+PANEL_ATTRIBUTE = "_conformance_panel"
+"""The class attribute a checked model carries its own panel under (:mod:`cdadt.conformance.subject`).
+
+A tuple of :class:`PanelWing`: a case's flown wings replace the fixed and random wings.
+"""
+
 
 _FIELDS = {"area": "area", "AR": "aspect_ratio", "sweep": "sweep", "taper": "taper"}
 
 
-def _envelope(model: type[AerodynamicLoads] | None) -> Mapping[str, Any]:
+def checked_envelope(model: type[AerodynamicLoads] | None) -> dict[str, tuple[float, float]]:
+    """Return where the checks evaluate ``model``: its ENVELOPE, or for a buildup the union of its parts'.
+
+    A buildup's own ENVELOPE is where every part is valid (what a mission warns about leaving),
+    but a mission flies the buildup wherever it goes, so its parts are checked over where any of
+    them claims validity: a name is bounded only if every part bounds it, from the lowest of the
+    parts' lower bounds to the highest of their upper bounds.
+    """
     if model is None:
         return {}
-    envelope = getattr(model, "ENVELOPE", {})
-    problem = envelope_problem(envelope)
-    if problem:
-        raise CheckSkipped(f"{problem} (judged by check envelope)")
-    return dict(envelope)
+    parts = model.parts() if isinstance(model, type) and issubclass(model, CompositeLoads) else (model,)
+    envelopes = []
+    for part in parts:
+        envelope = getattr(part, "ENVELOPE", {})
+        problem = envelope_problem(envelope)
+        if problem:
+            raise CheckSkipped(f"{problem} (judged by check envelope)")
+        envelopes.append({name: (float(low), float(high)) for name, (low, high) in dict(envelope).items()})
+    shared = set.intersection(*(set(envelope) for envelope in envelopes)) if envelopes else set()
+    return {name: (min(e[name][0] for e in envelopes), max(e[name][1] for e in envelopes)) for name in sorted(shared)}
 
 
 def _inside(wing: PanelWing, envelope: Mapping[str, Any]) -> PanelWing | None:
@@ -157,16 +209,29 @@ def _inside(wing: PanelWing, envelope: Mapping[str, Any]) -> PanelWing | None:
         return None
     if keep.all():
         return wing
-    kept = {name: values[keep] for name, values in condition.as_dict().items()}
-    return PanelWing(wing.label, planform, FlightCondition(**kept))
+    return wing.with_points(keep)
+
+
+def own_panel(model: type[AerodynamicLoads] | None) -> tuple[PanelWing, ...] | None:
+    """Return the wings a checked model carries instead of the default panel, or ``None``."""
+    wings = getattr(model, PANEL_ATTRIBUTE, None) if model is not None else None
+    return tuple(wings) if wings is not None else None
 
 
 def panel_wings(model: type[AerodynamicLoads] | None = None) -> Iterator[PanelWing]:
     """Yield the fixed wings: B738, rectangular, tapered, inverse taper, high and low aspect ratio.
 
-    With ``model``, only those (and only the points) inside its ENVELOPE.
+    With ``model``, only those (and only the points) inside its ENVELOPE. A model checked with
+    a panel of its own (a case's flown wings, see :data:`PANEL_ATTRIBUTE`) yields those instead.
     """
-    envelope = _envelope(model)
+    envelope = checked_envelope(model)
+    own = own_panel(model)
+    if own is not None:
+        for wing in own:
+            inside = _inside(wing, envelope)
+            if inside is not None:
+                yield inside
+        return
     for label, area, aspect_ratio, sweep, taper in _WINGS:
         planform = TrapezoidalPlanform(area=area, aspect_ratio=aspect_ratio, sweep=sweep, taper=taper)
         wing = _inside(PanelWing(label, planform), envelope)
@@ -175,13 +240,15 @@ def panel_wings(model: type[AerodynamicLoads] | None = None) -> Iterator[PanelWi
 
 
 def random_wings(model: type[AerodynamicLoads] | None = None, count: int = RANDOM_WINGS) -> Iterator[PanelWing]:
-    """Yield ``count`` seeded random wings, each with four points at random Mach numbers.
+    """Yield ``count`` seeded random wings, each at the panel's points with random Mach numbers.
 
     Drawn in :data:`PANEL_RANGES` intersected with the model's ENVELOPE (a range the envelope
     excludes entirely is drawn from the envelope alone). The lift coefficients, altitudes and
     dynamic pressures are the panel's; CL outside the envelope is left out.
     """
-    envelope = _envelope(model)
+    envelope = checked_envelope(model)
+    if own_panel(model) is not None:
+        return  # a panel of its own (a case's flown wings) replaces the random wings too
     rng = np.random.default_rng(PANEL_SEED)
     for number in range(count):
         drawn = {}
@@ -192,7 +259,7 @@ def random_wings(model: type[AerodynamicLoads] | None = None, count: int = RANDO
                 if low > high:  # the envelope lies outside the panel's range: stay in the envelope
                     low, high = bound_low, bound_high
                     low, high = (high if not np.isfinite(low) else low), (low if not np.isfinite(high) else high)
-            size = 4 if name == "mach" else None
+            size = len(_POINTS["mach"]) if name == "mach" else None
             if name == "area":
                 drawn[name] = np.exp(rng.uniform(np.log(low), np.log(high), size))
             else:
@@ -218,5 +285,5 @@ def envelope_wings(model: type[AerodynamicLoads] | None = None) -> Iterator[Pane
 
 
 def panel_condition() -> FlightCondition:
-    """Return the panel's four flight points as one vectorised condition."""
+    """Return the panel's flight points (:data:`PANEL_ENVELOPE`'s corners and between) as one condition."""
     return FlightCondition(**_POINTS)

@@ -16,7 +16,15 @@ from cdadt.conformance.bad_input_checks import bad_inputs
 from cdadt.conformance.evaluation import build, coefficients_of
 from cdadt.conformance.mutation_checks import write_attempt
 from cdadt.conformance.outcomes import CheckSkipped, ConformanceWarning
-from cdadt.conformance.panel import CD_FLOOR, PANEL_ZERO_LIFT_DRAG, PanelWing, envelope_wings, panel_wings
+from cdadt.conformance.panel import (
+    CD_FLOOR,
+    PANEL_ZERO_LIFT_DRAG,
+    PanelWing,
+    checked_envelope,
+    envelope_wings,
+    panel_wings,
+)
+from cdadt.conformance.subject import run_workspace
 from cdadt.models import AerodynamicLoads, TrapezoidalPlanform
 from cdadt.models.envelope import inside_envelope
 
@@ -34,7 +42,7 @@ def _extreme_wings(model: type[AerodynamicLoads]) -> Iterator[PanelWing]:
     first = next(panel_wings())  # the B738 wing, as check bad_input uses it
     numbers = {"area": first.planform.area, "aspect_ratio": first.planform.aspect_ratio}
     numbers.update(sweep=first.planform.sweep, taper=first.planform.taper)
-    envelope = dict(getattr(model, "ENVELOPE", {}) or {})
+    envelope = checked_envelope(model)
     for case in bad_inputs():
         if case.depends_on is not None or case.build_changes:
             continue
@@ -52,7 +60,7 @@ def check_physical_drag(model: type[AerodynamicLoads]) -> None:
     Over the fixed and random panel wings, and the bad-input check's extreme wings (aspect ratio
     200, ...) where the model answers rather than refuses.
     """
-    store = model.new_workspace()
+    store = run_workspace(model)
     cases = [(PANEL_ZERO_LIFT_DRAG, "below CD0"), (0.0, "negative with CD0 = 0 (a negative induced drag)")]
     if "CD0" not in tuple(getattr(model, "DRAG_DEPENDS_ON", ())):
         # A model that ignores the CD0 offered has its own zero-lift drag: only a negative drag is wrong.

@@ -8,7 +8,8 @@ the ``check_`` prefix.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from types import MappingProxyType
 
 from cdadt.conformance.adapter_checks import check_adapter_partials
 from cdadt.conformance.bad_input_checks import check_bad_input
@@ -21,6 +22,9 @@ from cdadt.conformance.behaviour_checks import (
     check_points_independent,
     check_workspace,
 )
+from cdadt.conformance.between_checks import check_between_samples
+from cdadt.conformance.coefficient_checks import check_reported_coefficients
+from cdadt.conformance.composition_checks import check_composition
 from cdadt.conformance.contract_checks import (
     check_concrete_subclass,
     check_drag_depends_on,
@@ -33,9 +37,21 @@ from cdadt.conformance.derivative_checks import check_gradient_accuracy, check_s
 from cdadt.conformance.mutation_checks import check_input_mutation
 from cdadt.conformance.physics_checks import check_physical_drag
 from cdadt.conformance.precision_checks import check_double_precision
-from cdadt.models import AerodynamicLoads
+from cdadt.conformance.sandbox_checks import check_isolation
+from cdadt.conformance.shared_state_checks import check_shared_state
+from cdadt.conformance.variant_checks import check_option_variants
+from cdadt.models import API_VERSION, AerodynamicLoads
 
-__all__ = ["Check", "all_checks", "check_description", "check_id", "check_ids", "checks_named"]
+__all__ = [
+    "INTRODUCED",
+    "Check",
+    "all_checks",
+    "check_description",
+    "check_id",
+    "check_ids",
+    "checks_named",
+    "provisional_note",
+]
 
 Check = Callable[[type[AerodynamicLoads]], None]
 
@@ -44,7 +60,11 @@ def all_checks() -> Iterator[Check]:
     """Yield every check: class contract, building, determinism, then behaviour, derivatives, adapter, bad input.
 
     Determinism and precision run before every check that compares numbers: those skip, naming
-    them, when the model's numbers are noise, so that one mistake is reported once.
+    them, when the model's numbers are noise, so that one mistake is reported once. The order
+    also lets checks share work: ``gradient_keys`` evaluates the panel wings the derivative
+    checks read (:func:`~cdadt.conformance.evaluation.observe`), and ``between_samples`` follows
+    it while the run's store still holds those wings' solves. A new check is added here, and to
+    :data:`INTRODUCED`.
     """
     yield check_concrete_subclass
     yield check_model_name
@@ -52,20 +72,56 @@ def all_checks() -> Iterator[Check]:
     yield check_drag_depends_on
     yield check_envelope
     yield check_drag_not_overridden
+    yield check_option_variants
     yield check_build
     yield check_determinism
     yield check_double_precision
     yield check_input_mutation
     yield check_workspace
+    yield check_shared_state
     yield check_coefficients_shape
     yield check_points_independent
     yield check_drag_force
+    yield check_reported_coefficients
     yield check_gradient_keys
+    yield check_between_samples
     yield check_gradient_accuracy
     yield check_sparsity
+    yield check_composition
     yield check_adapter_partials
     yield check_bad_input
     yield check_physical_drag
+    yield check_isolation
+
+
+INTRODUCED: Mapping[str, tuple[int, int]] = MappingProxyType(
+    {
+        "option_variants": (1, 1),
+        "shared_state": (1, 1),
+        "reported_coefficients": (1, 1),
+        "between_samples": (1, 1),
+        "composition": (1, 1),
+        "isolation": (1, 1),
+    }
+)
+"""The checks added after API 1.0, with the :data:`~cdadt.models.API_VERSION` that added each.
+
+A check new in the current API version fails no model yet: its failures are reported as
+warnings (which ``--strict`` makes failures), for one minor release, as "Stability" in
+*Writing a model* promises. From the next minor version on they fail.
+"""
+
+
+def provisional_note(identifier: str) -> str:
+    """Return why check ``identifier`` only warns in this API version, or ``""`` when its failures fail."""
+    introduced = INTRODUCED.get(identifier)
+    if introduced is None or tuple(API_VERSION) > tuple(introduced):
+        return ""
+    major, minor = introduced
+    return (
+        f"check {identifier} is new in API {major}.{minor}: reported as a warning until {major}.{minor + 1}, "
+        "a failure under --strict now"
+    )
 
 
 def check_id(check: Check) -> str:
