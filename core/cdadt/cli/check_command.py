@@ -5,7 +5,9 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
+from dataclasses import replace
 from typing import IO, Any
 
 
@@ -33,9 +35,31 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         type=_check_ids,
         help="run only these checks (ids from --list, also comma-separated); put model names before it",
     )
+    parser.add_argument(
+        "--case",
+        metavar="FILE",
+        help="check the model as this case configures it, at every node its converged mission flies and at the "
+        "corners of its [optimize] and [sweep] bands (one mission per model; default model: the case's)",
+    )
+    parser.add_argument(
+        "--option",
+        dest="options",
+        action="append",
+        default=[],
+        type=_option,
+        metavar="NAME=VALUE",
+        help="check the model configured with this option, value in TOML syntax, e.g. spanwise_panels=30 "
+        "(repeatable; instead of the defaults and the model's CHECK_OPTIONS)",
+    )
     parser.add_argument("--json", action="store_true", help="print the results as one JSON object")
     parser.add_argument("--strict", action="store_true", help="treat warnings as failures")
-    parser.add_argument("--jobs", type=_positive_int, default=1, metavar="N", help="models checked at once (default 1)")
+    parser.add_argument(
+        "--jobs",
+        type=_positive_int,
+        default=min(2, os.cpu_count() or 1),
+        metavar="N",
+        help="models (and configurations) checked at once, each in its own process (default: 2, 1 on one core)",
+    )
     parser.add_argument(
         "--timeout", type=_seconds, default=3600.0, metavar="SECONDS", help="per model, before it is stopped (3600)"
     )
@@ -52,6 +76,18 @@ def _check_ids(text: str) -> list[str]:
             f"no check is named {', '.join(map(repr, unknown or [text]))}; see cdadt check --list"
         )
     return names
+
+
+def _option(text: str) -> str:
+    from cdadt.cases import CaseError, parse_setting
+
+    try:
+        path, _ = parse_setting(text)
+    except CaseError as exc:
+        raise argparse.ArgumentTypeError(str(exc).replace("--set", "--option")) from None
+    if len(path) != 1 or not path[0].isidentifier():
+        raise argparse.ArgumentTypeError(f"expects NAME=VALUE with one option name, got {text!r}")
+    return text
 
 
 def _positive_int(text: str) -> int:
@@ -72,35 +108,44 @@ def _seconds(text: str) -> float:
 
 
 class _Progress:
-    """A one-line bar redrawn in place on a terminal; one line per finished model otherwise."""
+    """A one-line bar redrawn in place on a terminal; a line per check and per model otherwise."""
 
-    def __init__(self, stream: IO[str], total_checks: int, models: int) -> None:
-        self._stream, self._total, self._models = stream, max(total_checks, 1), models
+    def __init__(self, stream: IO[str], checks_per_model: int, models: int) -> None:
+        self._stream, self._per_model, self._models = stream, max(checks_per_model, 1), models
+        self._total = self._per_model * models
         self._done_checks = self._done_models = 0
         self._tty = stream.isatty()
         self._current = ""
 
     def __call__(self, event: tuple[str, str, Any]) -> None:
         kind, model, payload = event
-        if kind == "start":
+        if kind == "progress":
+            self._line(f"{model}: {payload}")
+        elif kind == "start":
             self._current = f"{model}: {payload}"
         elif kind == "result":
             self._done_checks += 1
+            if not self._tty:
+                counted = f", {payload.evaluations} evaluations" if payload.evaluations else ""
+                self._line(f"  {model}: {payload.check} {payload.status} ({payload.seconds:.1f} s{counted})")
         elif kind == "finished":
             self._done_models += 1
             if not self._tty:
                 verdict = "passed" if payload.report.passed() else "FAILED"
-                print(
+                self._line(
                     f"[{self._done_models}/{self._models}] {model}: {verdict} "
-                    f"({len(payload.results)} checks, {payload.seconds:.1f} s)",
-                    file=self._stream,
-                    flush=True,
+                    f"({len(payload.results)} checks, {payload.seconds:.1f} s)"
                 )
         if self._tty:
             filled = int(30 * min(self._done_checks, self._total) / self._total)
             line = f"\r[{'#' * filled}{'.' * (30 - filled)}] {self._done_checks}/{self._total} checks  {self._current}"
             self._stream.write(line[:120].ljust(120))
             self._stream.flush()
+
+    def _line(self, text: str) -> None:
+        if self._tty:
+            self._stream.write("\r" + " " * 120 + "\r")
+        print(text, file=self._stream, flush=True)
 
     def close(self) -> None:
         if self._tty:
@@ -110,6 +155,7 @@ class _Progress:
 
 def run(args: argparse.Namespace) -> int:
     """Check the models and print the summary (or JSON); exit 1 unless every model passes."""
+    from cdadt.cli._check_report import coverage_tables
     from cdadt.cli._table import format_table
     from cdadt.conformance.isolation import discover, run_isolated
     from cdadt.conformance.suite import all_checks, check_description, check_id, check_ids
@@ -118,12 +164,23 @@ def run(args: argparse.Namespace) -> int:
         return _list(args.json, [(check_id(check), check_description(check)) for check in all_checks()])
     only = None if args.only is None else [name for group in args.only for name in group]
     selected = check_ids() if only is None else tuple(name for name in check_ids() if name in only)
-    targets = discover(args.models)
+    names = list(args.models)
+    if args.case is not None and not names:
+        from cdadt.conformance.case_panel import case_model_name, load_check_case
+
+        names = [case_model_name(load_check_case(args.case))]  # the case's own model
+    # --option or --case say which one configuration to check; else the defaults and CHECK_OPTIONS.
+    targets = discover(names, variants=not (args.options or args.case))
+    if args.options or args.case:
+        targets = [
+            replace(target, options=tuple(args.options), case=args.case) if target.load_error is None else target
+            for target in targets
+        ]
     if not targets:
         print("cdadt: no loads models are installed, so there is nothing to check", file=sys.stderr)
         return 1
     runnable = sum(target.load_error is None for target in targets)
-    progress = _Progress(sys.stderr, runnable * len(selected), len(targets))
+    progress = _Progress(sys.stderr, len(selected), runnable)
     try:
         runs = run_isolated(targets, jobs=args.jobs, on_event=progress, timeout=args.timeout, checks=only)
     finally:
@@ -140,7 +197,7 @@ def run(args: argparse.Namespace) -> int:
     statuses = ("passed", "failed", "warning", "skipped", "error")
     rows = [
         (
-            run.model,
+            run.label,
             run.distribution,
             *(run.report.count(status) for status in statuses),
             f"{run.seconds:.1f}",
@@ -152,8 +209,8 @@ def run(args: argparse.Namespace) -> int:
     for run in runs:
         for result in run.results:
             if result.status not in ("passed", "skipped"):
-                print(f"\n{run.model}: {result.check} [{result.status}]\n  {result.message}")
-    measured = [(run.model, result) for run in runs for result in run.results if result.tolerance is not None]
+                print(f"\n{run.label}: {result.check} [{result.status}]\n  {result.message}")
+    measured = [(run.label, result) for run in runs for result in run.results if result.tolerance is not None]
     if measured:
         print("\nworst errors of the derivative checks:")
         print(
@@ -171,6 +228,7 @@ def run(args: argparse.Namespace) -> int:
                 ],
             )
         )
+    print(coverage_tables(runs))
     total = sum(len(run.results) for run in runs)
     failed = sum(not run.report.passed(args.strict) for run in runs)
     print(f"\n{total} checks on {len(runs)} models; {failed} model(s) failed{' (strict)' if args.strict else ''}")

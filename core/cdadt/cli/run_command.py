@@ -4,7 +4,8 @@ Progress goes to stderr, and so does anything OpenMDAO or OpenConcept prints whi
 runs, so that ``--json`` leaves exactly one JSON object on stdout, whatever happens: the
 results, or ``null`` results with the ``error`` (a refused case) or the ``diagnosis`` (a mission
 that did not converge). Exit status: 0 converged, 1 the case could not be run (the error names
-the key), 3 the mission ran and did not converge.
+the key), 3 the mission ran and did not converge, 4 (``--check``) a drag gradient of the model is
+off at the nodes the mission flew.
 """
 
 from __future__ import annotations
@@ -25,6 +26,9 @@ if TYPE_CHECKING:
 NOT_CONVERGED = 3
 """Exit status of a mission that ran and did not converge."""
 
+GRADIENTS_WRONG = 4
+"""Exit status of ``--check`` when a gradient of the model is off at the flown points."""
+
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``run`` subcommand."""
@@ -40,6 +44,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of the summary")
     parser.add_argument("--plot", metavar="FILE", help="write the mission profile (altitude, Mach, CL, drag) to FILE")
     parser.add_argument("--verbose", action="store_true", help="show the Newton solver's iterations on stderr")
+    parser.add_argument(
+        "--check",
+        action="store_true",
+        help="after the mission, compare the model's drag gradients with finite differences at every node it flew "
+        f"and report the worst error (exit {GRADIENTS_WRONG} if beyond the conformance tolerance)",
+    )
     parser.set_defaults(func=run)
 
 
@@ -90,16 +100,58 @@ def _run(args: argparse.Namespace, stdout: TextIO) -> int:
 
         progress(f"wrote {plot_profile(result, plot_path, title=case.title or None)}")
 
+    checked = _flown_check(study, progress) if args.check and result.converged else None
     if args.json:
-        print(json.dumps({**_json_safe(result.as_dict()), "error": None}, allow_nan=False), file=stdout)
+        document = {**_json_safe(result.as_dict()), "error": None}
+        if args.check:
+            document["check"] = checked
+        print(json.dumps(document, allow_nan=False), file=stdout)
     else:
         print(_summary(result), file=stdout)
+        if checked is not None:
+            print(_check_summary(checked), file=stdout)
     if not result.converged:
         print(f"cdadt: {result.message}", file=sys.stderr)
         if result.diagnosis is not None:
             print(f"cdadt: what to change: {result.diagnosis.advice}", file=sys.stderr)
         return NOT_CONVERGED
+    if checked is not None and not checked["passed"]:
+        print(f"cdadt: the model's gradient is off at the flown points: {checked['where']}", file=sys.stderr)
+        return GRADIENTS_WRONG
     return 0
+
+
+def _flown_check(study: Any, progress: Any) -> dict[str, Any]:
+    """Return the worst gradient error of the study's model at the nodes its mission flew."""
+    from cdadt.adapter import flown_conditions
+    from cdadt.conformance import GRADIENT_RTOL
+    from cdadt.conformance.case_panel import flown_gradient_errors
+
+    flown = flown_conditions(study.problem)
+    nodes = sum(len(phase.condition) for phase in flown.phases)
+    progress(f"checking the drag gradients at the {nodes} flown nodes ({len(flown.phases)} phases)")
+    errors = flown_gradient_errors(study.model, flown)
+    worst = max(errors.values(), key=lambda found: found.error, default=None)
+    return {
+        "worst_error": None if worst is None else worst.error,
+        "tolerance": GRADIENT_RTOL,
+        "passed": worst is None or worst.error <= GRADIENT_RTOL,
+        "gradient": None if worst is None else worst.name,
+        "where": None if worst is None else worst.where,
+        "nodes": nodes,
+        "by_name": {name: found.error for name, found in errors.items()},
+    }
+
+
+def _check_summary(checked: dict[str, Any]) -> str:
+    if checked["worst_error"] is None:
+        return "gradient check              no declared gradient"
+    verdict = "within" if checked["passed"] else "BEYOND"
+    return (
+        f"worst gradient error        {checked['worst_error']:.2g} (d CD/d {checked['gradient']}, {verdict} the "
+        f"tolerance {checked['tolerance']:g}) at {checked['nodes']} flown nodes\n"
+        f"  at {checked['where']}"
+    )
 
 
 def _refusal(args: argparse.Namespace, exc: Exception) -> dict[str, Any]:

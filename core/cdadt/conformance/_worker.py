@@ -1,5 +1,11 @@
 """One model's conformance run in a process of its own: ``python -m cdadt.conformance._worker MODEL``.
 
+The model is checked at its defaults, or as ``--option NAME=VALUE`` configures it (``cdadt
+check`` starts one worker per CHECK_OPTIONS variant so), or, with ``--case FILE``, as the case
+configures it on the wings its mission flies (the mission's progress as ``progress`` events); a
+``configuration`` event names the options first. The run works in an empty directory of its
+own. ``--list`` records carry each model's ``check_options``.
+
 ``cdadt check`` starts one of these per model, so a model that crashes native code (a signal,
 ``os._exit``) takes down only this process. Progress and results go to the parent as JSON lines
 on the original standard output; the model's own prints, Fortran's included, are sent to
@@ -50,6 +56,7 @@ def _emit(stream: IO[str], event: str, **fields: Any) -> None:
 
 
 def _list(stream: IO[str], entry_point: str | None) -> int:
+    from cdadt.conformance.variant_checks import declared_variants, variant_problems
     from cdadt.plugins import installed_models
 
     records = []
@@ -57,24 +64,82 @@ def _list(stream: IO[str], entry_point: str | None) -> int:
         entry = record.as_dict()
         entry["entry_point_value"] = record.entry_point.split(" = ", 1)[-1]
         entry["entry_point"] = record.entry_point
+        model = record.model_class
+        # The configurations cdadt check also checks (malformed ones are check option_variants' to report).
+        usable = model is not None and not variant_problems(model)
+        entry["check_options"] = [_json_options(v) for v in declared_variants(model)] if usable else []
         records.append(entry)
     _emit(stream, "models", models=records)
     return 0
 
 
-def _run(stream: IO[str], model_name: str, entry_point: str | None, only: list[str] | None = None) -> int:
-    from cdadt.conformance.runner import run_check
-    from cdadt.conformance.suite import all_checks, check_id, checks_named
+def _configurations(
+    model_name: str, entry_point: str | None, options: list[str], case: str | None, stream: IO[str]
+) -> list[tuple[Any, dict[str, Any], Any]]:
+    """Return what to check: ``(model class, its options as given, its own panel or None)``.
+
+    With a case, the model as the case configures it on the wings its mission flies; with
+    ``options``, the model so configured; else the model at its defaults. (``cdadt check`` starts
+    a worker of its own for each of a model's CHECK_OPTIONS.)
+    """
+    if case is not None:
+        from cdadt.conformance.case_panel import fly_case, load_check_case
+
+        flown = fly_case(
+            load_check_case(case, model_name or None, options), lambda line: _emit(stream, "progress", line=line)
+        )
+        return [(flown.model, {}, flown.wings)]
+    from cdadt.cases import parse_setting
     from cdadt.plugins import get_model
 
-    try:
-        model = get_model(model_name, _entry_points(entry_point))
-    except Exception as exc:  # reported to the parent as this model's failure
-        _emit(stream, "load_error", message=f"{type(exc).__name__}: {exc}")
-        return 1
-    for check in all_checks() if only is None else checks_named(only):
-        _emit(stream, "start", check=check_id(check))
-        _emit(stream, "result", **run_check(model, check).as_dict())
+    model = get_model(model_name, _entry_points(entry_point))
+    if options:
+        given = dict(_option(text, parse_setting) for text in options)
+        return [(model.configured(**given), given, None)]
+    return [(model, {}, None)]
+
+
+def _option(text: str, parse: Any) -> tuple[str, Any]:
+    path, value = parse(text)
+    if len(path) != 1:
+        raise ValueError(f"--option expects NAME=VALUE with one option name, got {text!r}")
+    return path[0], value
+
+
+def _json_options(options: dict[str, Any]) -> dict[str, Any]:
+    return {name: list(value) if isinstance(value, tuple) else value for name, value in options.items()}
+
+
+def _run(
+    stream: IO[str],
+    model_name: str,
+    entry_point: str | None,
+    only: list[str] | None = None,
+    options: list[str] | None = None,
+    case: str | None = None,
+) -> int:
+    from cdadt.conformance.runner import run_check
+    from cdadt.conformance.sandbox_checks import empty_working_directory
+    from cdadt.conformance.subject import checked_model
+    from cdadt.conformance.suite import all_checks, check_id, checks_named
+    from cdadt.conformance.variant_checks import variant_label
+
+    case = None if case is None else os.path.abspath(case)
+    # The run works in an empty directory of its own (anything a model leaves there is lost,
+    # never the user's); the import path keeps pointing where it did.
+    sys.path[:] = [os.path.abspath(entry) if entry else os.getcwd() for entry in sys.path]
+    with empty_working_directory():
+        try:
+            configurations = _configurations(model_name, entry_point, list(options or []), case, stream)
+        except Exception as exc:  # reported to the parent as this model's failure
+            _emit(stream, "load_error", message=f"{type(exc).__name__}: {exc}")
+            return 1
+        for model, given, wings in configurations:
+            _emit(stream, "configuration", options=_json_options(given), label=variant_label(given))
+            subject = checked_model(model, wings)
+            for check in all_checks() if only is None else checks_named(only):
+                _emit(stream, "start", check=check_id(check))
+                _emit(stream, "result", **run_check(subject, check).as_dict())
     _emit(stream, "done")
     return 0
 
@@ -86,9 +151,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--list", action="store_true", help="print the installed models instead")
     parser.add_argument("--entry-point", help="load only the entry point with this value (module path)")
     parser.add_argument("--only", nargs="+", metavar="ID", help="run only these checks (ids), in suite order")
+    parser.add_argument("--option", action="append", default=[], metavar="NAME=VALUE", help="check so configured")
+    parser.add_argument("--case", help="check the model as this case configures it, where its mission flies")
     args = parser.parse_args(argv)
-    if not args.list and not args.model:
-        parser.error("give a model name or --list")
+    if not args.list and not args.model and not args.case:
+        parser.error("give a model name, --case or --list")
     faulthandler.enable()  # a native crash leaves its Python traceback on stderr for the report
     stream = _protocol_stream()
     with stop_on_signals(label="cdadt check worker") as stop:
@@ -97,7 +164,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             if args.list:
                 return _list(stream, args.entry_point)
-            return _run(stream, args.model, args.entry_point, args.only)
+            return _run(stream, args.model, args.entry_point, args.only, args.option, args.case)
         except (KeyboardInterrupt, Terminated) as exc:
             return exit_status(getattr(exc, "signum", signal.SIGINT))
 

@@ -37,7 +37,9 @@ _WORKER = (sys.executable, "-m", "cdadt.conformance._worker")
 
 Event = tuple[str, str, Any]
 """(kind, model, payload): ``("start", model, check_id)``, ``("result", model, CheckResult)``,
-``("finished", model, ModelRun)``."""
+``("finished", model, ModelRun)``, ``("progress", model, line)``.
+
+``model`` names the configuration once the worker has said it: ``vortex_lattice [spanwise_panels=10]``."""
 
 
 @dataclass(frozen=True)
@@ -48,28 +50,53 @@ class Target:
     distribution: str
     entry_point: str | None = None
     load_error: str | None = None
+    options: tuple[str, ...] = ()
+    case: str | None = None
 
 
 @dataclass
 class ModelRun:
-    """Every check result of one model, and how long its process ran."""
+    """Every check result of one model in one configuration, and how long its checks ran.
+
+    Attributes
+    ----------
+    options : dict
+        The options it was configured with beyond the defaults (a CHECK_OPTIONS variant or
+        ``--option``); empty at the defaults, and under ``--case`` (the case configures it).
+    case : str or None
+        The case file whose flown conditions it was checked at.
+    """
 
     model: str
     distribution: str
     results: list[CheckResult] = field(default_factory=list)
     seconds: float = 0.0
+    options: dict[str, Any] = field(default_factory=dict)
+    case: str | None = None
+
+    @property
+    def label(self) -> str:
+        """The model's name, with its options when it has any: ``vortex_lattice [spanwise_panels=10]``."""
+        from cdadt.conformance.variant_checks import variant_label
+
+        return f"{self.model} [{variant_label(self.options)}]" if self.options else self.model
 
     @property
     def report(self) -> ConformanceReport:
         """The results as a :class:`ConformanceReport`."""
-        return ConformanceReport(self.model, tuple(self.results))
+        return ConformanceReport(self.label, tuple(self.results))
 
     def as_dict(self, strict: bool = False) -> dict[str, Any]:
         """Return the record ``cdadt check --json`` prints for this model."""
+        report = self.report
         return {
             "model": self.model,
             "distribution": self.distribution,
-            "passed": self.report.passed(strict),
+            "options": self.options,
+            "case": self.case,
+            "passed": report.passed(strict),
+            "points": report.points,
+            "coverage": report.coverage,
             "checks": [result.as_dict() for result in self.results],
         }
 
@@ -140,8 +167,11 @@ def _list(entry_point: str | None = None, timeout: float = 300.0) -> tuple[list[
     return None, f"listing the models {_ended(completed.returncode)}{_tail(completed.stderr)}"
 
 
-def discover(names: Sequence[str] = ()) -> list[Target]:
+def discover(names: Sequence[str] = (), variants: bool = True) -> list[Target]:
     """Return what to check: ``names``, or every installed model; broken plugins included as failures.
+
+    With ``variants``, each model is followed by one target per configuration of its
+    ``CHECK_OPTIONS`` (a worker of its own each, so they can run at once with ``jobs``).
 
     A name of models joined by ``+`` is a composite, resolved (and its parts' problems
     reported) by the worker. With ``names``, a plugin that failed to load (and so has no model
@@ -178,6 +208,9 @@ def discover(names: Sequence[str] = ()) -> list[Target]:
             continue
         error = None if record["status"] == "ok" else record["error"]
         targets.append(Target(label, record["distribution"], record["entry_point_value"], error))
+        for variant in record.get("check_options", []) if variants and error is None else []:
+            options = tuple(f"{name}={json.dumps(value)}" for name, value in variant.items())
+            targets.append(Target(label, record["distribution"], record["entry_point_value"], None, options))
     installed = sorted({r["model_name"] for r in records if r["model_name"] and r["status"] == "ok"})
     missing = [name for name in names if not any(r["model_name"] == name for r in records)]
     # A composite (a+b) is resolved by the worker, through the same get_model as every caller.
@@ -222,6 +255,17 @@ def _tail(stderr: str, lines: int = 3) -> str:
     return ("; last output: " + " | ".join(kept)) if kept else ""
 
 
+def _command(target: Target, checks: Sequence[str] | None) -> list[str]:
+    command = [*_WORKER, target.model] + ([] if target.entry_point is None else ["--entry-point", target.entry_point])
+    if checks is not None:
+        command += ["--only", *checks]
+    for option in target.options:
+        command += ["--option", option]
+    if target.case is not None:
+        command += ["--case", target.case]
+    return command
+
+
 def _run_one(
     target: Target,
     events: queue.Queue[Event],
@@ -230,20 +274,19 @@ def _run_one(
     checks: Sequence[str] | None = None,
 ) -> ModelRun:
     """Run one model's worker, forwarding its progress; never raises."""
-    run = ModelRun(target.model, target.distribution)
+    run = ModelRun(target.model, target.distribution, case=target.case)
     if target.load_error is not None:
         run = _load_failure(target)
         events.put(("finished", target.model, run))
         return run
-    command = [*_WORKER, target.model] + ([] if target.entry_point is None else ["--entry-point", target.entry_point])
-    if checks is not None:
-        command += ["--only", *checks]
     start = time.perf_counter()
     current, finished, timed_out = None, False, threading.Event()
     with tempfile.TemporaryFile(mode="w+") as stderr:
         try:
             # stdin: a pipe never written to; the worker stops itself when it closes (this process gone).
-            process = workers.start(command, stdout=subprocess.PIPE, stderr=stderr, text=True, stdin=subprocess.PIPE)
+            process = workers.start(
+                _command(target, checks), stdout=subprocess.PIPE, stderr=stderr, text=True, stdin=subprocess.PIPE
+            )
         except _StoppedError:
             return run
 
@@ -261,13 +304,17 @@ def _run_one(
                 except json.JSONDecodeError:
                     continue
                 kind = message.pop("event", None)
-                if kind == "start":
+                if kind == "configuration":
+                    run.options = message["options"]
+                elif kind == "progress":
+                    events.put(("progress", run.label, message["line"]))
+                elif kind == "start":
                     current = message["check"]
-                    events.put(("start", target.model, current))
+                    events.put(("start", run.label, current))
                 elif kind == "result":
                     result = CheckResult(**message)
                     run.results.append(result)
-                    events.put(("result", target.model, result))
+                    events.put(("result", run.label, result))
                     current = None
                 elif kind == "load_error":
                     run.results.append(CheckResult("load", "error", message["message"], 0.0))
@@ -281,7 +328,6 @@ def _run_one(
             process.stdin.close()
         stderr.seek(0)
         output = stderr.read()
-    run.seconds = time.perf_counter() - start
     if not finished and not any(r.check == "load" for r in run.results):
         if timed_out.is_set():
             why = f"did not finish within {timeout:g} s and was stopped"
@@ -290,8 +336,9 @@ def _run_one(
         during = f" during check {current!r}" if current else ""
         result = CheckResult(current or "process", "error", f"the worker process {why}{during}{_tail(output)}", 0.0)
         run.results.append(result)
-        events.put(("result", target.model, result))
-    events.put(("finished", target.model, run))
+        events.put(("result", run.label, result))
+    run.seconds = time.perf_counter() - start
+    events.put(("finished", run.label, run))
     return run
 
 
