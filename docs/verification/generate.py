@@ -113,6 +113,7 @@ OUTPUTS: dict[str, tuple[str, ...]] = {
     "buildup_mission": ("buildup_mission.csv", "buildup_breakdown.csv", "buildup_mission.inc"),
     "optimize": ("optimize.csv", "optimize.png", "optimize.inc"),
     "provenance": ("provenance.inc",),
+    "conformance": ("conformance_coverage.csv", "conformance_evaluations.csv", "conformance.inc"),
 }
 """Every file each section writes into the output directory (the page may include any of them)."""
 
@@ -126,6 +127,7 @@ QUICK_SECTIONS = (
     "korn_oas",
     "drag_rise",
     "provenance",
+    "conformance",
 )
 """The sections ``--quick`` runs: all but the missions, each on a reduced study."""
 
@@ -1167,6 +1169,45 @@ def _bound(active: str | None) -> str:
     return f" ({active} bound)" if active else ""
 
 
+# --------------------------------------------------------------------------- conformance coverage
+
+
+def section_conformance(context: Context) -> None:
+    """Each shipped model's conformance run: what it covered, and every check's evaluations."""
+    from cdadt.conformance import run_checks
+    from cdadt.conformance.outcomes import COVERAGE_NAMES
+
+    names = SHIPPED_MODELS[:1] if context.quick else SHIPPED_MODELS  # --quick: the polar alone
+    reports = {name: run_checks(get_model(name)) for name in names}
+    write_csv(
+        context.path("conformance_coverage.csv"),
+        ("Model", "Points", *COVERAGE_NAMES),
+        [
+            (name, report.points, *(_covered(report.coverage.get(quantity)) for quantity in COVERAGE_NAMES))
+            for name, report in reports.items()
+        ],
+    )
+    checks = [result.check for result in next(iter(reports.values())).results]
+    by_model = {name: {r.check: r for r in report.results} for name, report in reports.items()}
+    write_csv(
+        context.path("conformance_evaluations.csv"),
+        ("Check", *names),
+        [
+            (check, *(f"{by_model[n][check].evaluations} ({by_model[n][check].points})" for n in names))
+            for check in checks
+        ],
+    )
+    verdicts = ", ".join(f"``{name}`` {'passes' if r.passed(strict=True) else 'FAILS'}" for name, r in reports.items())
+    write_text(context.path("conformance.inc"), [f"With ``--strict``: {verdicts}.", ""])
+
+
+def _covered(bounds: Sequence[float] | None) -> str:
+    if bounds is None:
+        return ""
+    low, high = bounds
+    return f"{low:.4g}" if low == high else f"{low:.4g} to {high:.4g}"
+
+
 SECTIONS: dict[str, Callable[[Context], None]] = {
     "parity": section_parity,
     "gradients": section_gradients,
@@ -1180,6 +1221,7 @@ SECTIONS: dict[str, Callable[[Context], None]] = {
     "buildup_mission": section_buildup_mission,
     "optimize": section_optimize,
     "provenance": section_provenance,
+    "conformance": section_conformance,
 }
 
 

@@ -69,16 +69,29 @@ def test_check_parabolic_polar_json_passes_with_the_documented_shape():
     document = json.loads(completed.stdout)
     assert set(document) == {"checks_run", "models"}
     (model,) = document["models"]
-    assert set(model) == {"model", "distribution", "passed", "checks"}
+    assert set(model) == {"model", "distribution", "options", "case", "passed", "points", "coverage", "checks"}
     assert (model["model"], model["distribution"], model["passed"]) == ("parabolic_polar", "cdadt-polar", True)
-    assert document["checks_run"] == len(model["checks"]) >= 16
+    assert model["options"] == {} and model["case"] is None
+    assert document["checks_run"] == len(model["checks"]) >= 26
     for check in model["checks"]:
-        assert set(check) == {"check", "status", "message", "seconds", "worst_error", "tolerance"}
+        assert set(check) == {
+            "check", "status", "message", "seconds", "worst_error", "tolerance", "evaluations", "points", "coverage"
+        }  # fmt: skip
         assert check["status"] == "passed" and isinstance(check["seconds"], float)
     measured = {check["check"]: check for check in model["checks"] if check["tolerance"] is not None}
-    assert set(measured) == {"gradient_accuracy", "adapter_partials"}
-    for check in measured.values():
-        assert 0.0 <= check["worst_error"] < check["tolerance"] == 1e-5
+    assert set(measured) == {"gradient_accuracy", "adapter_partials", "between_samples"}
+    for name in ("gradient_accuracy", "adapter_partials"):
+        assert 0.0 <= measured[name]["worst_error"] < measured[name]["tolerance"] == 1e-5
+    assert 0.0 <= measured["between_samples"]["worst_error"] < measured["between_samples"]["tolerance"] == 1.0
+    # The flown envelope, covered; each check's evaluations counted.
+    low, high = model["coverage"]["CL"]
+    assert low <= -0.3 and high >= 2.2
+    assert model["coverage"]["mach"][1] >= 0.9 and model["coverage"]["altitude"][1] >= 13000.0
+    assert model["points"] == sum(check["points"] for check in model["checks"]) > 0
+    assert all(check["evaluations"] > 0 for check in model["checks"] if check["check"] == "gradient_accuracy")
+    # Progress on stderr, per check and per model; nothing but the JSON document on stdout.
+    assert "  parabolic_polar: gradient_accuracy passed" in completed.stderr
+    assert "[1/1] parabolic_polar: passed" in completed.stderr
 
 
 def test_crashing_models_are_reported_and_the_others_still_run(make_distribution):
@@ -154,3 +167,58 @@ def test_only_runs_the_named_checks_and_refuses_unknown_ids():
     assert "parabolic_polar  gradient_accuracy" in table.stdout and "1e-05" in table.stdout
     wrong = cdadt("--only", "gradient_acuracy")
     assert wrong.returncode == 2 and "no check is named 'gradient_acuracy'" in wrong.stderr
+
+
+UNCHECKED_OPTION = """
+from cdadt import hookimpl
+from cdadt.models import AeroCoefficients
+from cdadt_polar import PolarLoads
+
+
+class ScaledPolar(PolarLoads):
+    model_name = "scaled_polar"
+    OPTIONS = {"scale": 1.0}
+
+    def coefficients(self, condition, planform):
+        plain = super().coefficients(condition, planform)
+        return AeroCoefficients(CL=plain.CL, CD=self.options["scale"] * plain.CD)
+
+
+@hookimpl
+def cdadt_models():
+    return [ScaledPolar]
+"""
+
+
+def test_each_declared_variant_is_a_model_entry_of_its_own_and_option_checks_one_configuration():
+    completed = cdadt("viscous_lift", "--json")
+    assert completed.returncode == 0, completed.stdout + completed.stderr
+    entries = json.loads(completed.stdout)["models"]
+    assert [(entry["model"], entry["options"]) for entry in entries] == [
+        ("viscous_lift", {}),
+        ("viscous_lift", {"factor": 0.25}),
+    ]
+    configured = cdadt("viscous_lift", "--option", "factor=0.5", "--json")
+    assert configured.returncode == 0, configured.stderr
+    (entry,) = json.loads(configured.stdout)["models"]
+    assert entry["options"] == {"factor": 0.5} and entry["passed"]
+    table = cdadt("viscous_lift", "--option", "factor=0.5", "--only", "gradient_accuracy")
+    assert "viscous_lift [factor=0.5]" in table.stdout
+    assert "evaluations of coefficients() and drag_gradients() per check" in table.stdout
+    unknown = cdadt("viscous_lift", "--option", "nope=1", "--json")
+    assert unknown.returncode == 1
+    assert "viscous_lift has no option 'nope'" in json.loads(unknown.stdout)["models"][0]["checks"][0]["message"]
+    malformed = cdadt("viscous_lift", "--option", "factor")
+    assert malformed.returncode == 2 and "--option" in malformed.stderr
+
+
+def test_an_option_without_a_declared_variant_fails_only_under_strict(make_distribution):
+    path = make_distribution("scaled-polar", "1.0", {"models": "scaled_polar"}, {"scaled_polar": UNCHECKED_OPTION})
+    relaxed = cdadt("scaled_polar", "--only", "option_variants", path=path)
+    assert relaxed.returncode == 0, relaxed.stdout + relaxed.stderr
+    assert "scaled_polar: option_variants [warning]" in relaxed.stdout and "declares no CHECK_OPTIONS" in relaxed.stdout
+    strict = cdadt("scaled_polar", "--only", "option_variants", "--strict", path=path)
+    assert strict.returncode == 1
+    # What a declared variant would have found: at scale 1.1 the gradients are 10 % off.
+    scaled = cdadt("scaled_polar", "--option", "scale=1.1", "--only", "gradient_accuracy", "--json", path=path)
+    assert scaled.returncode == 1 and "d CD/d" in json.loads(scaled.stdout)["models"][0]["checks"][0]["message"]

@@ -58,7 +58,7 @@ def coverage_tables(runs: Sequence[Any]) -> str:
     if not shown:
         return ""
     return (
-        "\ncoverage (lowest to highest over every point evaluated):\n"
+        "\ncoverage (lowest to highest over every point evaluated; bad_input's and physical_drag's probes aside):\n"
         + coverage_table(shown)
         + "\n\nevaluations of coefficients() and drag_gradients() per check (flight points):\n"
         + evaluations_table(shown)

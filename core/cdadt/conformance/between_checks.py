@@ -239,10 +239,27 @@ def _wing_input(model, wing: PanelWing, others: list[PanelWing], name: str, stor
                 out[s, k] = _evaluate(model, with_input(wing, name, float(x[s, k, 0])), name, derivative, store)
         return out
 
-    labels = [
-        (f"{name} {low:g} to {high:g} (wing {wing.label}'s other numbers)", list(range(points))) for low, high in spans
-    ]
+    labels = [(f"{name} {low:g} to {high:g}, the other wing numbers held", list(range(points))) for low, high in spans]
     return evaluate, a, b, labels
+
+
+def _every_point(wings: list[PanelWing]) -> PanelWing:
+    """Return the first wing at every point of the wings sharing its planform and span efficiency.
+
+    For a case's flown panel, the case's wing at every node of every phase; for the default
+    panel, the first wing.
+    """
+    first = wings[0]
+    same = [w for w in wings if w.planform.key == first.planform.key and w.span_efficiency == first.span_efficiency]
+    if len(same) == 1:
+        return first
+    names = FlightCondition.NAMES
+    condition = FlightCondition(**{n: np.concatenate([w.condition.as_dict()[n] for w in same]) for n in names})
+    cd0 = np.concatenate(
+        [np.broadcast_to(np.asarray(w.zero_lift_drag, dtype=float), (len(w.condition),)) for w in same]
+    )
+    label = first.label.split(" in phase ")[0] + " at every flown node" if " in phase " in first.label else first.label
+    return PanelWing(label, first.planform, condition, first.span_efficiency, cd0)
 
 
 def _evaluate(model, wing: PanelWing, name: str, derivative: bool, store: object) -> np.ndarray:
@@ -264,9 +281,10 @@ def segment_errors(model: type[AerodynamicLoads], store: object = None) -> dict[
     """Return, for every declared input, its worst segment over the panel (see the module).
 
     The flight-condition inputs (CL, Mach, altitude) run between each fixed panel wing's own
-    points; CD0 and e from half (three quarters) of the wing's value to twice (1.25 times) it; the
-    wing numbers from the first panel wing to the nearest value any other panel wing has, on
-    either side, the other numbers held.
+    points; CD0 and e from half (three quarters) of the wing's value to twice (1.25 times) it; each
+    wing number from the first panel wing's value (at every point of every wing sharing its
+    planform: a case's wing at every flown node) to the nearest value another panel wing has,
+    the other numbers held.
     """
     declared = [name for name in CHECKED_NAMES if name in model.DRAG_DEPENDS_ON]
     wings = list(panel_wings(model))
@@ -283,7 +301,7 @@ def segment_errors(model: type[AerodynamicLoads], store: object = None) -> dict[
         jobs += [
             (name, wing, _build_input(model, wing, name, store), "cheap") for name in declared if name in ("CD0", "e")
         ]
-    first = wings[0]
+    first = _every_point(wings)
     jobs += [
         (name, first, _wing_input(model, first, wings[1:], name, store), "planform")
         for name in declared

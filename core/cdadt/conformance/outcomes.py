@@ -10,6 +10,7 @@ from typing import Any, Literal
 
 __all__ = [
     "COVERAGE_NAMES",
+    "PROBING_CHECKS",
     "STATUSES",
     "CheckResult",
     "CheckSkipped",
@@ -33,6 +34,13 @@ COVERAGE_NAMES: tuple[str, ...] = (
     "CD0",
 )
 """The inputs a report's ``coverage`` states: the flight condition's, the wing's, then the build arguments."""
+
+PROBING_CHECKS: tuple[str, ...] = ("bad_input", "physical_drag")
+"""Checks that probe beyond the panel on purpose (Mach 5, aspect ratio 200, a NaN span efficiency).
+
+Their points count in a report's ``points`` but not in its ``coverage``, which states the
+envelope the model was checked over; each one's own result states its own.
+"""
 
 
 Status = Literal["passed", "failed", "warning", "skipped", "error"]
@@ -153,11 +161,15 @@ class ConformanceReport:
 
     @property
     def coverage(self) -> dict[str, list[float]]:
-        """Every input's lowest and highest value evaluated by any check: ``{name: [lowest, highest]}``."""
-        return merge_coverage([result.coverage for result in self.results])
+        """Every input's lowest and highest value evaluated: ``{name: [lowest, highest]}``.
+
+        Over every check but those of :data:`PROBING_CHECKS`, whose out-of-domain inputs say
+        nothing about where the model was checked.
+        """
+        return merge_coverage([r.coverage for r in self.results if r.check not in PROBING_CHECKS])
 
 
-def merge_coverage(coverages: list[Mapping[str, list[float]]]) -> dict[str, list[float]]:
+def merge_coverage(coverages: Sequence[Mapping[str, Sequence[float]]]) -> dict[str, list[float]]:
     """Return the union of several coverages: each input from its lowest to its highest."""
     merged: dict[str, list[float]] = {}
     for coverage in coverages:

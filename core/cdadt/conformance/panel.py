@@ -39,11 +39,13 @@ __all__ = [
     "RANDOM_WINGS",
     "PanelWing",
     "checked_envelope",
+    "dynamic_pressure",
     "envelope_wings",
     "own_panel",
     "panel_condition",
     "panel_wings",
     "random_wings",
+    "standard_pressure",
 ]
 
 CHECKED_NAMES: tuple[str, ...] = AerodynamicLoads.GRADIENT_NAMES + AerodynamicLoads.OPTIONAL_GRADIENT_NAMES
@@ -85,13 +87,26 @@ LOWER_BOUNDS: dict[str, float] = {"mach": 0.0, "altitude": 0.0, "e": 0.0, "area"
 # One row per point: the envelope a sizing mission flies. The ground roll and rotation near the
 # takeoff CLmax (CL 1.9 to 2.2: OpenConcept's B738 rotates at 0.83 CLmax_TO with CLmax_TO 2.27),
 # the second segment, a push-over at negative lift, climb, cruise and a high, fast cruise to
-# Mach 0.9 and 13 km; dynamic pressures q = 0.7 p M^2 in the standard atmosphere.
+# Mach 0.9 and 13 km; dynamic pressures q = 0.7 p M^2 in the standard atmosphere (dynamic_pressure()).
 _POINTS = {
     "CL": (2.2, 1.9, 1.5, -0.3, 0.0, 0.6, 0.8, 0.45),
     "mach": (0.0, 0.2, 0.25, 0.45, 0.3, 0.6, 0.8, 0.9),
     "altitude": (0.0, 0.0, 500.0, 2000.0, 3000.0, 7000.0, 11000.0, 13000.0),
-    "dynamic_pressure": (0.0, 2800.0, 4200.0, 11300.0, 4400.0, 10300.0, 10100.0, 9400.0),
+    "dynamic_pressure": (0.0, 2840.0, 4180.0, 11270.0, 4420.0, 10350.0, 10140.0, 9360.0),
 }
+
+
+def standard_pressure(altitude: np.ndarray) -> np.ndarray:
+    """Return the static pressure of the standard atmosphere, Pa, at ``altitude`` (m, up to 20 km)."""
+    h = np.asarray(altitude, dtype=float)
+    troposphere = 101325.0 * np.clip(1.0 - 2.25577e-5 * h, 0.0, None) ** 5.25588
+    return np.where(h <= 11000.0, troposphere, 22632.06 * np.exp(-(h - 11000.0) / 6341.62))
+
+
+def dynamic_pressure(mach: np.ndarray, altitude: np.ndarray) -> np.ndarray:
+    """Return q = 0.7 p M^2 (gamma / 2 p M^2) in the standard atmosphere, rounded to 10 Pa."""
+    return np.round(0.7 * standard_pressure(altitude) * np.asarray(mach, dtype=float) ** 2, -1)
+
 
 PANEL_ENVELOPE: Mapping[str, tuple[float, float]] = MappingProxyType(
     {name: (min(_POINTS[name]), max(_POINTS[name])) for name in ("CL", "mach", "altitude")}
@@ -243,8 +258,9 @@ def random_wings(model: type[AerodynamicLoads] | None = None, count: int = RANDO
     """Yield ``count`` seeded random wings, each at the panel's points with random Mach numbers.
 
     Drawn in :data:`PANEL_RANGES` intersected with the model's ENVELOPE (a range the envelope
-    excludes entirely is drawn from the envelope alone). The lift coefficients, altitudes and
-    dynamic pressures are the panel's; CL outside the envelope is left out.
+    excludes entirely is drawn from the envelope alone). The lift coefficients and altitudes are
+    the panel's, the dynamic pressures those of the random Mach numbers there
+    (:func:`dynamic_pressure`); CL outside the envelope is left out.
     """
     envelope = checked_envelope(model)
     if own_panel(model) is not None:
@@ -268,7 +284,9 @@ def random_wings(model: type[AerodynamicLoads] | None = None, count: int = RANDO
         planform = TrapezoidalPlanform(
             **{field: float(f"{drawn[name]:.4g}") for name, field in _FIELDS.items()}  # type: ignore[arg-type]
         )
-        condition = FlightCondition(**{**_POINTS, "mach": np.round(np.sort(drawn["mach"]), 4)})
+        mach = np.round(np.sort(drawn["mach"]), 4)
+        q = dynamic_pressure(mach, np.array(_POINTS["altitude"]))
+        condition = FlightCondition(**{**_POINTS, "mach": mach, "dynamic_pressure": q})
         label = (
             f"random_{number} (S {planform.area:.4g} m^2, AR {planform.aspect_ratio:.4g}, "
             f"sweep {planform.sweep:.4g} deg, taper {planform.taper:.4g})"

@@ -31,6 +31,13 @@ def _importable(klass: type) -> bool:
     return found is klass
 
 
+def _configured_from(klass: type, parent: type) -> bool:
+    """Whether ``klass`` is what ``parent.configured()`` made: the same name, its own options, no code."""
+    own = {name for name in vars(klass) if not name.startswith("__")}
+    derived = {"options", "DRAG_DEPENDS_ON", "ENVELOPE", "_abc_impl"}  # what class creation may set
+    return klass.__qualname__ == parent.__qualname__ and "options" in own and own <= derived
+
+
 def _plain(value: Any) -> Any:
     return list(value) if isinstance(value, tuple) else value
 
@@ -46,13 +53,13 @@ def model_recipe(model: type[AerodynamicLoads]) -> dict[str, Any]:
     model = unchecked(model)
     if issubclass(model, CompositeLoads):
         return {"compose": [model_recipe(part) for part in model.parts()]}
-    for klass in model.__mro__:
-        if klass is AerodynamicLoads or not issubclass(klass, AerodynamicLoads):
-            break
+    for klass, parent in zip(model.__mro__, model.__mro__[1:], strict=False):
         if _importable(klass):
             options = {name: _plain(value) for name, value in dict(model.options).items()}
             changed = {name: value for name, value in options.items() if _plain(klass.options.get(name)) != value}
             return {"class": f"{klass.__module__}:{klass.__qualname__}", "options": changed}
+        if not _configured_from(klass, parent):
+            break  # a class of its own, with its own code: nothing importable stands for it
     raise RecipeError(
         f"{model.__qualname__} (module {model.__module__}) cannot be imported by name in another process; "
         "define the model class at module level"

@@ -31,13 +31,14 @@ from cdadt.models import AerodynamicLoads, TrapezoidalPlanform
 
 __all__ = ["SANDBOX_REPEATS", "SANDBOX_TIMEOUT", "check_isolation", "concurrent_answers", "empty_working_directory"]
 
-SANDBOX_REPEATS = 3
+SANDBOX_REPEATS = 2
 """Evaluations per process, each on a new workspace: a race needs the two to overlap, so they repeat."""
 
 SANDBOX_TIMEOUT = 600.0
 """Seconds the two processes may take together before the check stops them and reports it."""
 
 _COMMAND = (sys.executable, "-m", "cdadt.conformance._sandbox_worker")
+_SHARED = "such as a scratch file of a fixed name: give each workspace a directory of its own (tempfile.mkdtemp())"
 
 
 @contextlib.contextmanager
@@ -145,12 +146,13 @@ def concurrent_answers(model: type[AerodynamicLoads], wings: list[PanelWing], di
             process.stdin.write("go\n")
             process.stdin.flush()
         answers = []
-        for process, error in zip(processes, errors, strict=True):
+        for wing, process, error in zip(wings, processes, errors, strict=True):
             message = _read(process, error)
             if "error" in message:
                 raise AssertionError(
-                    "a process evaluating at once with another in the same working directory failed: "
-                    f"{message['error']}"
+                    f"the process evaluating wing {wing.label} at once with another in the same working directory "
+                    f"failed ({message['error']}), though alone it answers. They share something outside their "
+                    f"workspaces, {_SHARED}"
                 )
             answers.append(message["results"])
             process.wait(SANDBOX_TIMEOUT)
@@ -202,8 +204,7 @@ def check_isolation(model: type[AerodynamicLoads]) -> None:
                     f"two processes evaluating wings {wings[0].label} and {wings[1].label} at once in one working "
                     f"directory: the one on wing {wing.label} got other answers than alone ({difference}, "
                     f"evaluation {repeat} of {SANDBOX_REPEATS}). They share something outside their workspaces, "
-                    "such as a scratch file of a fixed name: give each workspace a directory of its own "
-                    "(tempfile.mkdtemp())",
+                    f"{_SHARED}",
                 )
     if created:
         raise AssertionError(

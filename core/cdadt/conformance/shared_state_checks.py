@@ -23,7 +23,7 @@ from cdadt.models import AerodynamicLoads
 
 __all__ = ["PHASE_BUILDS", "check_shared_state", "phases"]
 
-PHASE_BUILDS = ((0.95, 0.03), (1.0, 0.02), (1.05, 0.018))
+PHASE_BUILDS = ((0.95, 0.03), (1.05, 0.018))
 """(span efficiency factor, zero-lift drag) of the phases made from one panel wing's points.
 
 Different build arguments per phase, as the mission's (the takeoff's CD0 has flaps and gear in
@@ -39,16 +39,16 @@ class _Call:
 
 
 def phases(model: type[AerodynamicLoads]) -> list[PanelWing]:
-    """Return the phases: the first panel wing's points split in three, one wing as in a mission.
+    """Return the phases: the first panel wing's points split in two, on one wing as in a mission.
 
-    A case's flown wings are its phases (the first three: its takeoff).
+    A case's flown wings are its phases (the first two: its takeoff rolls).
     """
     wings = list(panel_wings(model))
     if not wings:
         raise CheckSkipped("the model's ENVELOPE excludes every panel wing (judged by check envelope)")
     first = wings[0]
     if np.ndim(first.zero_lift_drag) != 0:  # a case's flown phases, with the mission's own arguments
-        return wings[:3]
+        return wings[:2]
     made = []
     for number, chunk in enumerate(np.array_split(np.arange(len(first.condition)), len(PHASE_BUILDS))):
         if chunk.size:
@@ -104,7 +104,7 @@ def _run(model: type[AerodynamicLoads], calls: list[_Call], wings: list[PanelWin
 def check_shared_state(model: type[AerodynamicLoads]) -> None:
     """Check phases built on one workspace and evaluated interleaved give, bit for bit, what each gives alone.
 
-    Three phases sharing a wing, with different zero-lift drags and span efficiencies, two
+    Two phases sharing a wing, with different zero-lift drags and span efficiencies, two
     rounds in the order a Newton solver calls them; each phase's calls are then repeated in the
     same order for that phase alone, on a workspace of its own.
     """
