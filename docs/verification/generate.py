@@ -54,7 +54,7 @@ os.environ["OPENMDAO_REPORTS"] = "0"
 # The sections live beside this script; it is run as a file and loaded by the tests as one.
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from verification_common import OUTPUT_DIR, OUTPUTS, QUICK_SECTIONS, SHIPPED_MODELS, Context, write_text
+from verification_common import OUTPUT_DIR, OUTPUTS, QUICK_SECTIONS, SHIPPED_MODELS, Context, write_csv, write_text
 from verification_missions import section_buildup_mission, section_optimize, section_parity
 from verification_models import (
     section_gradients,
@@ -101,6 +101,46 @@ def section_provenance(context: Context) -> None:
     )
 
 
+# --------------------------------------------------------------------------- conformance coverage
+
+
+def section_conformance(context: Context) -> None:
+    """Each shipped model's conformance run: what it covered, and every check's evaluations."""
+    from cdadt.conformance import run_checks
+    from cdadt.conformance.outcomes import COVERAGE_NAMES
+    from cdadt.plugins import get_model
+
+    names = SHIPPED_MODELS[:1] if context.quick else SHIPPED_MODELS  # --quick: the polar alone
+    reports = {name: run_checks(get_model(name)) for name in names}
+    write_csv(
+        context.path("conformance_coverage.csv"),
+        ("Model", "Points", *COVERAGE_NAMES),
+        [
+            (name, report.points, *(_covered(report.coverage.get(quantity)) for quantity in COVERAGE_NAMES))
+            for name, report in reports.items()
+        ],
+    )
+    checks = [result.check for result in next(iter(reports.values())).results]
+    by_model = {name: {r.check: r for r in report.results} for name, report in reports.items()}
+    write_csv(
+        context.path("conformance_evaluations.csv"),
+        ("Check", *names),
+        [
+            (check, *(f"{by_model[n][check].evaluations} ({by_model[n][check].points})" for n in names))
+            for check in checks
+        ],
+    )
+    verdicts = ", ".join(f"``{name}`` {'passes' if r.passed(strict=True) else 'FAILS'}" for name, r in reports.items())
+    write_text(context.path("conformance.inc"), [f"With ``--strict``: {verdicts}.", ""])
+
+
+def _covered(bounds: Sequence[float] | None) -> str:
+    if bounds is None:
+        return ""
+    low, high = bounds
+    return f"{low:.4g}" if low == high else f"{low:.4g} to {high:.4g}"
+
+
 SECTIONS: dict[str, Callable[[Context], None]] = {
     "parity": section_parity,
     "gradients": section_gradients,
@@ -114,6 +154,7 @@ SECTIONS: dict[str, Callable[[Context], None]] = {
     "buildup_mission": section_buildup_mission,
     "optimize": section_optimize,
     "provenance": section_provenance,
+    "conformance": section_conformance,
 }
 
 

@@ -53,6 +53,7 @@ class ViscousLiftLoads(AerodynamicLoads):
     """CD0 plus one contribution: added to a complete model's drag, never flown alone."""
     DRAG_DEPENDS_ON: ClassVar[tuple[str, ...]] = ("CL", "CD0")
     OPTIONS: ClassVar[Mapping[str, Any]] = {"factor": 0.38}
+    CHECK_OPTIONS: ClassVar[tuple[Mapping[str, Any], ...]] = ({"factor": 0.25},)
     ENVELOPE: ClassVar[Mapping[str, tuple[float, float]]] = {"CL": (0.0, 1.2)}
     """The clean wing's attached-flow range the correlation describes, to about its clean maximum
     lift. A flapped takeoff (rotation at CL ~2.5 in OpenConcept's mission) lies beyond: there the
