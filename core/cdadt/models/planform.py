@@ -3,7 +3,8 @@
 A case file states a wing as a designer does (area, aspect ratio, quarter-chord sweep, taper);
 a vortex lattice needs section leading edges and chords. :meth:`TrapezoidalPlanform.geometry` is
 the single statement of that translation, written against an injected array module so that the
-lattice plugin can differentiate it with JAX while this module imports numpy only.
+lattice plugins can differentiate it (in forward mode, :mod:`cdadt.models.forward`, or with JAX)
+while this module imports numpy only.
 """
 
 from __future__ import annotations
@@ -193,8 +194,10 @@ class TrapezoidalPlanform(Planform):
         Parameters
         ----------
         area, aspect_ratio, sweep, taper : Any
-            As the constructor takes them (sweep in degrees): floats under numpy, tracers under
-            ``jax.numpy``. Not validated here; the constructor validates.
+            As the constructor takes them (sweep in degrees): floats under numpy,
+            :class:`~cdadt.models.forward.Tangent` numbers under
+            :data:`~cdadt.models.forward.FORWARD`, tracers under ``jax.numpy``. Not validated
+            here; the constructor validates.
         arrays : module, optional
             Anything providing ``sqrt``, ``tan`` and ``radians``. Default numpy.
 

@@ -8,8 +8,8 @@ angles of attack; the mission's CL is met by the even polar through those soluti
 
 Derivatives: OpenAeroStruct's analytic partials, assembled by ``compute_totals`` of the nested
 problem (:mod:`cdadt_oas.engine`) with respect to every mesh coordinate, chained through the
-mesh's Jacobian in (area, AR, sweep, taper) (:func:`cdadt_oas.mesh.mesh_jacobian`, ``jax.jacfwd``
-of :meth:`~cdadt.models.TrapezoidalPlanform.geometry`) and through the polar fit and the Mach
+mesh's Jacobian in (area, AR, sweep, taper) (:func:`cdadt_oas.mesh.mesh_jacobian`, forward mode
+through :meth:`~cdadt.models.TrapezoidalPlanform.geometry`) and through the polar fit and the Mach
 spline in closed form. No finite differences.
 """
 

@@ -4,8 +4,8 @@ The wing is stated once, by :meth:`cdadt.models.TrapezoidalPlanform.geometry` (q
 sweep, straight taper): this module only places the mesh points on it. The mesh is the port
 half wing OpenAeroStruct expects with ``symmetry=True``: shape ``(chordwise + 1, spanwise + 1,
 3)``, leading edge first, tip (``y = -b/2``) first and root (``y = 0``) last, flat in ``z = 0``.
-Written against an injected array module so that ``jax.jacfwd`` differentiates the same
-statement the solve uses.
+Written against an injected array module so that forward mode
+(:func:`cdadt.models.forward.jacobian`) differentiates the same statement the solve uses.
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from cdadt.models import TrapezoidalPlanform
+from cdadt.models.forward import FORWARD, jacobian
 
 __all__ = ["SPACINGS", "mesh_jacobian", "spanwise_stations", "wing_mesh"]
 
@@ -55,18 +56,9 @@ def wing_mesh(
 
 
 def mesh_jacobian(planform: TrapezoidalPlanform, chordwise: int, spanwise: int, spacing: str) -> np.ndarray:
-    """Return d(mesh)/d(area, AR, sweep, taper), shape ``(mesh.size, 4)``, by ``jax.jacfwd``.
-
-    Evaluated eagerly: it is needed once per geometry, beside many lattice solves, and compiling
-    it would cost more than every later call saves.
-    """
-    import jax
-    import jax.numpy as jnp
-    from jax.experimental import enable_x64
+    """Return d(mesh)/d(area, AR, sweep, taper), shape ``(mesh.size, 4)``, exactly, in forward mode."""
 
     def mesh_of(numbers: Any) -> Any:
-        return wing_mesh(numbers[0], numbers[1], numbers[2], numbers[3], chordwise, spanwise, spacing, arrays=jnp)
+        return wing_mesh(numbers[0], numbers[1], numbers[2], numbers[3], chordwise, spanwise, spacing, arrays=FORWARD)
 
-    with enable_x64():
-        jacobian = jax.jacfwd(mesh_of)(np.asarray(planform.key, dtype=np.float64))
-        return np.asarray(jacobian, dtype=float).reshape(-1, 4)
+    return jacobian(mesh_of, np.asarray(planform.key, dtype=np.float64)).reshape(-1, 4)

@@ -12,7 +12,8 @@ Between Mach samples the polar coefficients are interpolated by the polynomial i
 dCD/dM within 2e-5 of the lattice's exact derivative (relative to its largest value). The Mach derivative
 reported is the interpolant's, so it is the exact derivative of the reported drag. Planform derivatives come from
 optvl's adjoint with respect to section chords, leading edges and reference data, chained
-through :meth:`~cdadt.models.TrapezoidalPlanform.geometry` differentiated by ``jax.jacfwd``.
+through :meth:`~cdadt.models.TrapezoidalPlanform.geometry` differentiated in forward mode
+(:func:`cdadt.models.forward.jacobian`).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from cdadt.models import AeroCoefficients, AerodynamicLoads, FlightCondition, LoadsError, Planform, TrapezoidalPlanform
+from cdadt.models.forward import FORWARD, jacobian
 from cdadt.models.validation import finite_vector, per_point
 from cdadt_openavl import lattice
 from cdadt_openavl.lattice import HalfWing, LatticeEngine, LatticeError, Polar
@@ -49,7 +51,7 @@ def lattice_inputs(area: Any, aspect_ratio: Any, sweep: Any, taper: Any, arrays:
     """Return the half wing's engine inputs from the four planform numbers, in ``arrays``.
 
     The one place the planform becomes a lattice: evaluated with numpy for the solve and with
-    ``jax.numpy`` for its Jacobian. Reference area, span and mean aerodynamic chord are the
+    :data:`cdadt.models.forward.FORWARD` for its Jacobian. Reference area, span and mean aerodynamic chord are the
     planform's own; the moment reference is the quarter point of the mean aerodynamic chord.
     """
     g = TrapezoidalPlanform.geometry(area, aspect_ratio, sweep, taper, arrays=arrays)
@@ -93,9 +95,7 @@ def _check_mach_samples(model_name: str, samples: Any) -> None:
 
 
 def _planform_inputs(planform_vector: Any) -> dict[str, Any]:
-    import jax.numpy as jnp
-
-    return lattice_inputs(*(planform_vector[i] for i in range(len(_PLANFORM_NAMES))), arrays=jnp)
+    return lattice_inputs(*(planform_vector[i] for i in range(len(_PLANFORM_NAMES))), arrays=FORWARD)
 
 
 @dataclass(frozen=True)
@@ -184,15 +184,10 @@ class LatticeWorkspace:
     def geometry_jacobian(self, planform: TrapezoidalPlanform) -> dict[str, np.ndarray]:
         """Return d(engine input)/d(area, AR, sweep, taper), each of shape ``input.shape + (4,)``.
 
-        Evaluated eagerly (no ``jax.jit``): it is needed once per geometry, next to a lattice
-        solve, and compiling it would cost more than every later call saves.
+        Forward mode through the same statement the solve uses (:func:`lattice_inputs`), exact
+        and far cheaper than the lattice solve beside it.
         """
-        import jax
-        from jax.experimental import enable_x64
-
-        with enable_x64():
-            jacobian = jax.jacfwd(_planform_inputs)(np.asarray(planform.key, dtype=np.float64))
-            return {name: np.asarray(value, dtype=float) for name, value in jacobian.items()}
+        return jacobian(_planform_inputs, np.asarray(planform.key, dtype=np.float64))
 
     def close(self) -> None:
         """Release the solvers' temporary files now rather than at exit."""
