@@ -1,6 +1,8 @@
 """Static import boundaries: who may import OpenMDAO, OpenConcept, optvl and JAX."""
 
 import ast
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -32,3 +34,54 @@ def test_only_the_adapter_imports_openmdao_or_openconcept(path):
 @pytest.mark.parametrize("path", sources("plugins/cdadt-polar"), ids=lambda p: str(p.relative_to(ROOT)))
 def test_the_polar_plugin_imports_no_engine(path):
     assert not imported_roots(path) & ENGINES
+
+
+PLUGIN_ENGINES = {
+    "plugins/cdadt-openavl": {"optvl"},
+    "plugins/cdadt-oas": {"openaerostruct", "openmdao"},
+    "plugins/cdadt-buildup": set(),
+}
+
+
+@pytest.mark.parametrize(
+    "path",
+    [path for directory in PLUGIN_ENGINES for path in sources(directory)],
+    ids=lambda p: str(p.relative_to(ROOT)),
+)
+def test_a_plugin_imports_its_own_engine_only(path):
+    directory = "/".join(path.relative_to(ROOT).parts[:2])
+    assert not (imported_roots(path) & (ENGINES | {"openaerostruct"})) - PLUGIN_ENGINES[directory]
+
+
+def _engines_loaded_after(code: str) -> list[str]:
+    probe = f"import sys\n{code}\nprint(' '.join(sorted({{m.split('.')[0] for m in sys.modules}} & {{*sys.argv[1:]}})))"
+    engines = sorted(ENGINES | {"openaerostruct", "scipy", "matplotlib"})
+    completed = subprocess.run(
+        [sys.executable, "-c", probe, *engines], capture_output=True, text=True, timeout=300, check=True
+    )
+    return completed.stdout.split()
+
+
+FIND_AND_BUILD = """
+from cdadt.models import TrapezoidalPlanform
+from cdadt.plugins import get_model, installed_models
+wing = TrapezoidalPlanform(124.6, 9.45, 25.0, 0.159)
+for record in installed_models():
+    model = record.model_class.configured()
+    built = model.build(planform=wing, span_efficiency=0.8, zero_lift_drag=0.02, workspace=model.new_workspace())
+get_model("vortex_lattice+korn_wave")
+"""
+
+
+def test_finding_configuring_and_building_a_model_imports_no_engine():
+    assert _engines_loaded_after(FIND_AND_BUILD) == []
+
+
+def test_evaluating_the_lattice_does_import_its_engine_so_the_check_can_fail():
+    evaluate = FIND_AND_BUILD + (
+        "from cdadt.models import FlightCondition\n"
+        "model = get_model('vortex_lattice')\n"
+        "built = model.build(planform=wing, span_efficiency=0.8, zero_lift_drag=0.02)\n"
+        "built.coefficients(FlightCondition(CL=0.5, mach=0.5), wing)\n"
+    )
+    assert "optvl" in _engines_loaded_after(evaluate)
