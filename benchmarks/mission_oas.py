@@ -10,10 +10,11 @@ wave drag are off) and the same staged start; only the lift-dependent drag diffe
 * ``VLMDragPolar`` - OpenConcept's surrogate (cubic in Mach, angle of attack and altitude over
   216 OpenAeroStruct solutions with derivatives, retrained whenever the mesh changes) on its
   default 2 x 6 mesh, uniform spanwise, incompressible (``AeroPoint``'s default).
-* ``oas 2x6 like VLMDragPolar`` - cdadt's ``openaerostruct`` on the same lattice: 2 x 6, uniform,
-  incompressible. The two solve the same OpenAeroStruct problem, so the difference between them
+* ``oas 2x6 like VLMDragPolar`` - cdadt's ``openaerostruct`` on the same lattice: 2 x 6 alone (no
+  extrapolation), uniform, incompressible. The two solve the same OpenAeroStruct problem, so the difference between them
   is the surrogate's error.
-* ``oas default`` - ``openaerostruct`` as shipped (default mesh, spacing and Mach samples).
+* ``oas default`` - ``openaerostruct`` as shipped (default mesh extrapolated to the converged
+  mesh, spacing and Mach samples; ``benchmarks/oas_accuracy.py`` weighs its accuracy and cost).
 
 Each cdadt mission is a fresh study (cold workspace: a new nested OpenAeroStruct problem and no
 solved polars). One untimed mission of each comes first (imports, JAX's first Jacobian); then
@@ -48,7 +49,13 @@ from cdadt.adapter.analysis import BLOCK_FUEL, MTOW, convergence_stages, set_sta
 from cdadt.cases import load_case
 from cdadt.models import FlightCondition, TrapezoidalPlanform
 
-LIKE_VLM = ("model.chordwise_panels=2", "model.spanwise_panels=6", "model.spacing=uniform", "model.compressible=false")
+LIKE_VLM = (
+    "model.chordwise_panels=2",
+    "model.spanwise_panels=6",
+    "model.mesh_extrapolation=false",
+    "model.spacing=uniform",
+    "model.compressible=false",
+)
 CDADT = {
     "oas 2x6 like VLMDragPolar": LIKE_VLM,
     "oas default": (),

@@ -454,11 +454,20 @@ def section_lattices(context: Context) -> None:
         workspace = model.new_workspace()  # one store per model: one solver or problem per density
         induced[name] = {}
         for chordwise, spanwise in densities:
-            # Mach samples at exactly the two Machs, so no interpolation enters the numbers.
-            configured = model.configured(chordwise_panels=chordwise, spanwise_panels=spanwise, mach_samples=MESH_MACHS)
+            # Mach samples at exactly the two Machs, so no interpolation enters the numbers; each
+            # mesh alone (no extrapolation to the converged mesh), to show how each lattice converges.
+            alone = {"mesh_extrapolation": False} if "mesh_extrapolation" in model.OPTIONS else {}
+            configured = model.configured(
+                chordwise_panels=chordwise, spanwise_panels=spanwise, mach_samples=MESH_MACHS, **alone
+            )
             built = configured.build(planform=planform, span_efficiency=1.0, zero_lift_drag=0.0, workspace=workspace)
             induced[name][chordwise, spanwise] = np.asarray(built.coefficients(condition, planform).CD, dtype=float)
         efficiency[name] = {k: CRUISE_CL**2 / (np.pi * planform.aspect_ratio * v) for k, v in induced[name].items()}
+        if name == "openaerostruct":  # as shipped: its default mesh, extrapolated to the converged mesh
+            shipped = model.configured(mach_samples=MESH_MACHS)
+            built = shipped.build(planform=planform, span_efficiency=1.0, zero_lift_drag=0.0, workspace=workspace)
+            shipped_cdi = np.asarray(built.coefficients(condition, planform).CD, dtype=float)
+            shipped_e = CRUISE_CL**2 / (np.pi * planform.aspect_ratio * shipped_cdi)
         if hasattr(workspace, "close"):
             workspace.close()
 
@@ -511,9 +520,21 @@ def section_lattices(context: Context) -> None:
         spread = [relative(oas[default][c], extrapolated[c]) for c in range(len(MESH_MACHS))]
         lines += [
             "",
-            f"At ``openaerostruct``'s default mesh, {default[0]}x{default[1]}, e is "
+            f"At ``openaerostruct``'s default mesh alone, {default[0]}x{default[1]}, e is "
             + ", ".join(f"{100.0 * value:+.1f} %" for value in spread)
             + " from that extrapolated value (at the two Mach numbers).",
+        ]
+    if oas_model.OPTIONS.get("mesh_extrapolation"):
+        shipped_spread = [relative(shipped_e[c], extrapolated[c]) for c in range(len(MESH_MACHS))]
+        lines += [
+            "",
+            f"As shipped, ``openaerostruct`` extrapolates its {default[0]}x{default[1]} mesh to the converged mesh "
+            "(option ``mesh_extrapolation``: Richardson, from it and the meshes with half and three quarters of "
+            "its panels): e = "
+            + ", ".join(f"{value:.4f}" for value in shipped_e)
+            + ", "
+            + ", ".join(f"{100.0 * value:+.2f} %" for value in shipped_spread)
+            + " from the extrapolated value of the finest meshes above.",
         ]
     write_text(context.path("lattices.inc"), lines)
 

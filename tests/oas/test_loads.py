@@ -1,7 +1,9 @@
 """OpenAeroStructLoads (openaerostruct): physics, exact derivatives, options, workspace and errors.
 
-Most tests use a 2 x 6 mesh, where a geometry with derivatives costs ~1 s; the physics is the
-same at every mesh size (the default is checked by ``cdadt check`` and the mission tests).
+Most tests use a 2 x 6 mesh alone (no extrapolation), where a geometry with derivatives costs
+~1 s; the physics is the same at every mesh size (the default is checked by ``cdadt check`` and
+the mission tests). The extrapolation to the converged mesh has tests of its own
+(``test_extrapolation.py``).
 """
 
 import numpy as np
@@ -15,7 +17,7 @@ from cdadt_oas.mesh import wing_mesh
 
 B738 = {"area": 124.6, "aspect_ratio": 9.45, "sweep": 25.0, "taper": 0.159}
 CONDITION = FlightCondition(CL=[0.1, 0.5, 0.8], mach=[0.05, 0.45, 0.78], dynamic_pressure=1e4)
-COARSE = OpenAeroStructLoads.configured(chordwise_panels=2, spanwise_panels=6)
+COARSE = OpenAeroStructLoads.configured(chordwise_panels=2, spanwise_panels=6, mesh_extrapolation=False)
 
 
 @pytest.fixture(scope="module")
@@ -265,3 +267,15 @@ def test_mesh_jacobian_is_the_derivative_of_the_mesh():
         fd = (wing_mesh(*up, 3, 5, "cosine") - wing_mesh(*down, 3, 5, "cosine")).ravel() / (2 * h)
         np.testing.assert_allclose(jacobian[:, column], fd, rtol=1e-7, atol=1e-9)
     np.testing.assert_allclose(jacobian[2::3], 0.0)  # z stays 0: the mesh is flat whatever the planform
+
+
+def test_the_polar_in_powers_of_cl_squared_is_the_lagrange_polar():
+    from cdadt_oas.polar import even_polar, power_coefficients, powers
+
+    cl_samples, cd_samples = np.array([0.35, 0.7, 1.05]), np.array([0.004, 0.0171, 0.0402])
+    cl = np.linspace(0.0, 1.3, 14)
+    value, slope = even_polar(cl_samples, cd_samples, cl)
+    power, power_slope = powers(cl, 3)
+    coefficients = power_coefficients(cl_samples, cd_samples)
+    np.testing.assert_allclose(power @ coefficients, value, rtol=1e-12, atol=1e-17)
+    np.testing.assert_allclose(power_slope @ coefficients, slope, rtol=1e-12, atol=1e-17)

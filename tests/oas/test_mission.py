@@ -22,6 +22,8 @@ TOTALS_RTOL = 1e-5
 B738 = TrapezoidalPlanform(area=124.6, aspect_ratio=9.45, sweep=25.0, taper=0.159)
 # parabolic_polar's B738 at 11 nodes (tests/adapter/test_mission.py pins it to OpenConcept's).
 POLAR = {"mtow_kg": 78345.113, "oew_kg": 41748.213, "block_fuel_kg": 15976.637, "tofl_m": 1599.545}
+MESHES = ((2, 6, True), (3, 9, True), (4, 12, True))
+"""The meshes of the default extrapolation to the converged mesh: half, three quarters and all of 4 x 12."""
 
 
 def fly(model):
@@ -59,13 +61,13 @@ def test_every_phase_flies_the_lattice_with_the_one_workspace(study):
     assert isinstance(study.workspace, OASWorkspace)
     assert all(c.options["workspace"] is study.workspace for c in found)
     assert all(issubclass(c.options["model"], OpenAeroStructLoads) for c in found)
-    # One mesh size: one nested problem for the whole mission, one geometry solved.
-    assert study.workspace.engine.sizes == ((4, 12, True),)
-    assert len(study.workspace) == 1
+    # One nested problem per mesh of the extrapolation for the whole mission, one geometry solved on each.
+    assert study.workspace.engine.sizes == MESHES
+    assert len(study.workspace) == len(MESHES)
 
 
 def test_results_are_a_b738_and_differ_plausibly_from_the_polar(study):
-    # The flat lattice's span efficiency (~1.06 at the default mesh) beats the case's e = 0.8.
+    # The flat lattice's span efficiency (~0.99, extrapolated to the converged mesh) beats the case's e = 0.8.
     result = study.result
     assert 0.8 * POLAR["block_fuel_kg"] < result.block_fuel_kg < POLAR["block_fuel_kg"]
     assert 0.9 * POLAR["mtow_kg"] < result.mtow_kg < POLAR["mtow_kg"]
@@ -99,15 +101,17 @@ def test_two_studies_in_one_process_keep_their_own_stores(study, lattice_study):
     assert lattice_study.result.converged, lattice_study.result.message
     assert isinstance(study.workspace, OASWorkspace) and isinstance(lattice_study.workspace, LatticeWorkspace)
     assert all(c.options["workspace"] is lattice_study.workspace for c in components(lattice_study))
-    # Each study's lift-dependent drag is its own code's, as a fresh store computes it; the two
-    # codes differ on this wing by far more than the tolerance, so a shared store would show.
+    # Each study's lift-dependent drag is its own code's, as a fresh store computes it. Extrapolated
+    # to the converged mesh, OpenAeroStruct's near-field drag comes within 0.1 % of AVL's
+    # Trefftz-plane drag on this wing, still five orders of magnitude beyond the tolerance, so a
+    # shared store would show.
     for flown, name in ((study, "openaerostruct"), (lattice_study, "vortex_lattice")):
         condition, induced = cruise_node(flown)
         other = "vortex_lattice" if name == "openaerostruct" else "openaerostruct"
         assert induced == pytest.approx(own_answer(name, condition), rel=1e-9), name
-        assert abs(induced / own_answer(other, condition) - 1.0) > 0.02, name
+        assert abs(induced / own_answer(other, condition) - 1.0) > 1e-4, name
     # The openaerostruct store still holds its one geometry and nothing of the lattice's.
-    assert study.workspace.engine.sizes == ((4, 12, True),) and len(study.workspace) == 1
+    assert study.workspace.engine.sizes == MESHES and len(study.workspace) == len(MESHES)
     assert lattice_study.workspace.engine.densities == ((6, 20),)
     assert study.result.block_fuel_kg != lattice_study.result.block_fuel_kg
 

@@ -4,7 +4,10 @@ For each geometry (and, with Prandtl-Glauert, each Mach sample) the lattice is s
 angles of attack; the mission's CL is met by the even polar through those solutions
 (:mod:`cdadt_oas.polar`), and the case's CD0 is added:
 
-.. math:: C_D = C_{D_0} + \sum_m w_m(M) \sum_j C_{D,mj}\, L_{mj}(C_L^2)
+.. math:: C_D = C_{D_0} + \sum_k v_k \sum_m w_m(M) \sum_j C_{D,kmj}\, L_{kmj}(C_L^2)
+
+where :math:`k` runs over the meshes of the Richardson extrapolation to the converged mesh
+(:mod:`cdadt_oas.extrapolation`, weights :math:`v_k`; one mesh of weight 1 without it).
 
 Derivatives: OpenAeroStruct's analytic partials, assembled by ``compute_totals`` of the nested
 problem (:mod:`cdadt_oas.engine`) with respect to every mesh coordinate, chained through the
@@ -28,8 +31,9 @@ from numpy.typing import ArrayLike
 from cdadt.models import AeroCoefficients, AerodynamicLoads, FlightCondition, LoadsError, Planform, TrapezoidalPlanform
 from cdadt.models.validation import finite_vector, per_point
 from cdadt_oas.engine import AeroEngine, EngineError
+from cdadt_oas.extrapolation import mesh_levels, refusal
 from cdadt_oas.mesh import SPACINGS, mesh_jacobian, wing_mesh
-from cdadt_oas.polar import MachSpline, even_polar, even_polar_sensitivity
+from cdadt_oas.polar import MachSpline, even_polar_sensitivity, power_coefficients, powers
 
 __all__ = ["ALPHAS_DEG", "MACH_MAX", "MAX_PANELS", "OASWorkspace", "OpenAeroStructLoads"]
 
@@ -67,11 +71,19 @@ class SolvedPlanform:
         ``[sample, angle, planform]``: ``dCD_j - p'(s_j) 2 CL_j dCL_j`` with respect to (area,
         AR, sweep, taper), the combination the polar's derivative needs (see
         :func:`~cdadt_oas.polar.even_polar_sensitivity`); ``None`` when solved for values only.
+    polynomial : numpy.ndarray
+        ``[sample, degree]``: the even polar at each Mach sample in powers of CL² (see
+        :func:`~cdadt_oas.polar.power_coefficients`), what an evaluation reads.
+    polynomial_gradients : numpy.ndarray or None
+        ``[sample, degree, planform]``: the same map applied to ``gradients``: the polar's
+        derivative in (area, AR, sweep, taper) in powers of CL².
     """
 
     CL: np.ndarray
     CD: np.ndarray
     gradients: np.ndarray | None
+    polynomial: np.ndarray
+    polynomial_gradients: np.ndarray | None
 
 
 class OASWorkspace:
@@ -132,9 +144,14 @@ class OASWorkspace:
                 combined = solution.dCD_dmesh - node_slope[:, None] * solution.dCL_dmesh
                 gradients[m] = combined @ jacobian
             gradients.setflags(write=False)
-        for array in (cl, cd):
-            array.setflags(write=False)
-        entry = self._planforms[key] = SolvedPlanform(cl, cd, gradients)
+        polynomial = np.array([power_coefficients(cl[m], cd[m]) for m in range(len(machs))])
+        polynomial_gradients = None
+        if gradients is not None:
+            polynomial_gradients = np.array([power_coefficients(cl[m], gradients[m]) for m in range(len(machs))])
+        for array in (cl, cd, polynomial, polynomial_gradients):
+            if array is not None:
+                array.setflags(write=False)
+        entry = self._planforms[key] = SolvedPlanform(cl, cd, gradients, polynomial, polynomial_gradients)
         self._planforms.move_to_end(key)
         while len(self._planforms) > self._planforms_kept:
             self._planforms.popitem(last=False)
@@ -162,6 +179,11 @@ class OpenAeroStructLoads(AerodynamicLoads):
     chordwise_panels, spanwise_panels : int
         Panels of the half wing, chordwise (uniform) and spanwise. Default 4 x 12; the product is
         capped at :data:`MAX_PANELS`.
+    mesh_extrapolation : bool
+        Richardson-extrapolate the drag to the converged mesh from this mesh and the two with
+        half and three quarters of its panels (default true: e within 0.35 % of its converged
+        value on the wings measured, against 7 to 9 % too high at 4 x 12 alone; see
+        :mod:`cdadt_oas.extrapolation`). The panel counts must then be multiples of 4.
     spacing : str
         Spanwise spacing, ``"uniform"`` (default) or ``"cosine"`` (see :data:`~cdadt_oas.mesh.SPACINGS`).
     compressible : bool
@@ -184,6 +206,7 @@ class OpenAeroStructLoads(AerodynamicLoads):
     OPTIONS: ClassVar[Mapping[str, Any]] = {
         "chordwise_panels": 4,
         "spanwise_panels": 12,
+        "mesh_extrapolation": True,
         "spacing": "uniform",
         "compressible": True,
         "mach_samples": (0.0, 0.3, 0.5, 0.65, 0.75, 0.82, 0.9),
@@ -214,6 +237,10 @@ class OpenAeroStructLoads(AerodynamicLoads):
             raise LoadsError(
                 f"{name}: chordwise_panels * spanwise_panels = {panels} exceeds the cap of {MAX_PANELS} panels"
             )
+        if options["mesh_extrapolation"]:
+            problem = refusal(options["chordwise_panels"], options["spanwise_panels"])
+            if problem:
+                raise LoadsError(f"{name}: {problem}")
         if options["spacing"] not in SPACINGS:
             raise LoadsError(f"{name}: spacing must be one of {SPACINGS}, got {options['spacing']!r}")
         samples = options["mach_samples"]
@@ -264,15 +291,26 @@ class OpenAeroStructLoads(AerodynamicLoads):
 
     # -- evaluation ------------------------------------------------------------------------
 
-    def _solved(self, planform: Planform, derivatives: bool) -> SolvedPlanform:
+    def _solved(self, planform: Planform, derivatives: bool) -> list[tuple[float, SolvedPlanform]]:
+        """Return ``(weight, solutions)`` of every mesh the drag combines (one without extrapolation)."""
         if not isinstance(planform, TrapezoidalPlanform):
             raise LoadsError(f"{self.model_name} builds its mesh from a TrapezoidalPlanform, got {planform!r}")
         g = TrapezoidalPlanform.geometry(*planform.key)
         sweep = math.degrees(math.atan2(float(g["tip_leading_edge"]), float(g["semi_span"])))
         if abs(sweep) > _SWEEP_MAX_DEG:
             raise LoadsError(f"{self.model_name}: leading-edge sweep {sweep:.2f} deg exceeds +-{_SWEEP_MAX_DEG} deg")
+        options = self.options
+        levels = mesh_levels(options["chordwise_panels"], options["spanwise_panels"], options["mesh_extrapolation"])
         try:
-            return self._workspace.solved(planform, self.options, derivatives)
+            return [
+                (
+                    weight,
+                    self._workspace.solved(
+                        planform, {**options, "chordwise_panels": c, "spanwise_panels": s}, derivatives
+                    ),
+                )
+                for weight, c, s in levels
+            ]
         except EngineError as exc:
             raise LoadsError(f"{self.model_name}: {exc}") from None
 
@@ -299,11 +337,9 @@ class OpenAeroStructLoads(AerodynamicLoads):
         """Return CL as asked and CD with CD0 added; OpenAeroStruct's moments are not reported."""
         cd0 = self._cd0(condition)
         weights, _ = self._weights(condition)
-        solved = self._solved(planform, derivatives=False)
         cl = condition.CL
-        induced = np.zeros(len(cl))
-        for m in range(len(solved.CL)):
-            induced += weights[:, m] * even_polar(solved.CL[m], solved.CD[m], cl)[0]
+        polynomial = sum(weight * solved.polynomial for weight, solved in self._solved(planform, derivatives=False))
+        induced = np.einsum("pm,md,pd->p", weights, polynomial, powers(cl, polynomial.shape[1])[0])
         if self.options["with_wave"]:
             induced += self._wave(condition, planform, derivatives=False)[0]
         return AeroCoefficients(CL=cl, CD=cd0 + induced)
@@ -330,17 +366,15 @@ class OpenAeroStructLoads(AerodynamicLoads):
         """Return the exact derivatives of CD: OpenAeroStruct's partials, the mesh Jacobian, the fit and spline."""
         self._cd0(condition)
         weights, d_weights = self._weights(condition)
-        solved = self._solved(planform, derivatives=True)
         cl = condition.CL
-        d_cl = np.zeros(len(cl))
-        d_mach = np.zeros(len(cl))
-        d_planform = np.zeros((len(cl), len(_PLANFORM_NAMES)))
-        for m in range(len(solved.CL)):
-            induced, slope = even_polar(solved.CL[m], solved.CD[m], cl)
-            basis, _ = even_polar_sensitivity(solved.CL[m], solved.CD[m], cl)
-            d_cl += weights[:, m] * slope
-            d_mach += d_weights[:, m] * induced
-            d_planform += weights[:, m, None] * (basis @ solved.gradients[m])
+        levels = self._solved(planform, derivatives=True)
+        # The extrapolated drag is a fixed linear combination of the meshes' drags: so are its derivatives.
+        polynomial = sum(weight * solved.polynomial for weight, solved in levels)
+        polynomial_gradients = sum(weight * solved.polynomial_gradients for weight, solved in levels)
+        power, power_slope = powers(cl, polynomial.shape[1])
+        d_cl = np.einsum("pm,md,pd->p", weights, polynomial, power_slope)
+        d_mach = np.einsum("pm,md,pd->p", d_weights, polynomial, power)
+        d_planform = np.einsum("pm,mdk,pd->pk", weights, polynomial_gradients, power)
         if self.options["with_wave"]:
             _, wave_cl, wave_mach, wave_planform = self._wave(condition, planform, derivatives=True)
             d_cl = d_cl + wave_cl

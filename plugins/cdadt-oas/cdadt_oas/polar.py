@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["MachSpline", "even_polar", "even_polar_sensitivity"]
+__all__ = ["MachSpline", "even_polar", "even_polar_sensitivity", "power_coefficients", "powers"]
 
 
 def _basis(nodes: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -76,6 +76,26 @@ def even_polar_sensitivity(cl_samples: np.ndarray, cd_samples: np.ndarray, cl: n
     _, node_basis_slope = _basis(nodes, nodes)
     node_slope = (node_basis_slope @ cd_samples) * 2.0 * cl_samples
     return basis, node_slope
+
+
+def power_coefficients(cl_samples: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """Return the coefficients in powers of ``s = CL**2`` of the even polar through the samples.
+
+    The same polynomial as :func:`even_polar`'s Lagrange form, ``sum_d c_d s^d`` for ``d = 1..n``
+    (no constant: it passes through the origin), solved for once per geometry so that evaluating
+    it at the many points of a mission costs a few products. ``values`` of shape ``(n, ...)``
+    (drags, or their derivatives: the map is linear) give coefficients of the same shape.
+    """
+    nodes = np.asarray(cl_samples, dtype=float) ** 2
+    vandermonde = nodes[:, None] ** np.arange(1, len(nodes) + 1)[None, :]
+    return np.linalg.solve(vandermonde, np.asarray(values, dtype=float))
+
+
+def powers(cl: np.ndarray, degree: int) -> tuple[np.ndarray, np.ndarray]:
+    """Return ``s^d`` and its CL derivative ``2 d CL s^(d-1)`` for ``d = 1..degree``, each ``(points, degree)``."""
+    s = cl * cl
+    exponents = np.arange(1, degree + 1)
+    return s[:, None] ** exponents[None, :], (2.0 * exponents)[None, :] * cl[:, None] * s[:, None] ** (exponents - 1)
 
 
 @dataclass(frozen=True)
