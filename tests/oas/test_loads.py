@@ -279,3 +279,18 @@ def test_the_polar_in_powers_of_cl_squared_is_the_lagrange_polar():
     coefficients = power_coefficients(cl_samples, cd_samples)
     np.testing.assert_allclose(power @ coefficients, value, rtol=1e-12, atol=1e-17)
     np.testing.assert_allclose(power_slope @ coefficients, slope, rtol=1e-12, atol=1e-17)
+
+
+def test_a_burst_of_values_only_wings_keeps_the_wing_solved_with_derivatives():
+    model = OpenAeroStructLoads.configured(
+        chordwise_panels=2, spanwise_panels=2, mesh_extrapolation=False, mach_samples=(0.0, 0.9)
+    )
+    workspace = OASWorkspace(planforms=2)
+    wing = TrapezoidalPlanform(**B738)
+    build(workspace, wing, model=model).drag_gradients(CONDITION, wing)
+    for aspect_ratio in (8.0, 8.5, 9.0):  # finite-difference or line-search wings: values only
+        other = TrapezoidalPlanform(**{**B738, "aspect_ratio": aspect_ratio})
+        build(workspace, other, model=model).coefficients(CONDITION, other)
+    solves = workspace.solves
+    build(workspace, wing, model=model).drag_gradients(CONDITION, wing)
+    assert workspace.solves == solves

@@ -206,3 +206,18 @@ def test_memory_stays_flat_over_500_geometry_changes():
     assert workspace.engine.densities == ((6, 20),)
     assert growth < 50.0, f"resident memory grew {growth:.1f} MB over 500 geometries"
     workspace.close()
+
+
+def test_a_burst_of_values_only_wings_keeps_the_wing_solved_with_derivatives():
+    workspace = LatticeWorkspace(cache_size=0, planforms=2)  # no engine cache: the store alone answers
+    try:
+        options = OpenAVLLoads.options
+        wing = TrapezoidalPlanform(124.6, 9.45, 25.0, 0.159)
+        first = workspace.solved(wing, options, derivatives=True)
+        for aspect_ratio in (8.0, 8.5, 9.0):
+            workspace.solved(TrapezoidalPlanform(124.6, aspect_ratio, 25.0, 0.159), options, derivatives=False)
+        assert workspace.solved(wing, options, derivatives=True) is first
+        assert workspace.solved(wing, options, derivatives=False) is first
+        assert len(workspace) == 3
+    finally:
+        workspace.close()

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections import OrderedDict
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar
@@ -29,6 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from cdadt.models import AeroCoefficients, AerodynamicLoads, FlightCondition, LoadsError, Planform, TrapezoidalPlanform
+from cdadt.models.store import SolvedStore
 from cdadt.models.validation import finite_vector, per_point
 from cdadt_oas.engine import AeroEngine, EngineError
 from cdadt_oas.extrapolation import mesh_levels, refusal
@@ -90,15 +90,18 @@ class OASWorkspace:
     """The study-owned store of the OpenAeroStruct model.
 
     Holds an :class:`~cdadt_oas.engine.AeroEngine` (one nested OpenAeroStruct problem per mesh
-    size, built once and reused for every geometry), the Mach splines, and the last planforms
-    solved, so that the many evaluations of a mission at one geometry cost a lookup. Create one
-    per study with :meth:`OpenAeroStructLoads.new_workspace` and hand it to every build.
+    size, built once and reused for every geometry), the Mach splines, and the planforms solved
+    on each mesh (a :class:`~cdadt.models.store.SolvedStore`: the last ``planforms`` solved with
+    derivatives and, apart, the last ``planforms`` solved for values only), so that the many
+    evaluations of a study at one geometry cost a lookup, and the wings a finite difference or a
+    line search visits never push out the ones whose derivatives were solved. Create one per
+    study with :meth:`OpenAeroStructLoads.new_workspace` and hand it to every build; one store
+    handed to several studies or checks serves each wing it holds to all of them.
     """
 
-    def __init__(self, planforms: int = 16) -> None:
+    def __init__(self, planforms: int = 64) -> None:
         self.engine = AeroEngine()
-        self._planforms: OrderedDict[tuple, SolvedPlanform] = OrderedDict()
-        self._planforms_kept = planforms
+        self._planforms = SolvedStore(planforms)
         self._splines: dict[tuple[float, ...], MachSpline] = {}
         self.solves = 0
         """Lattice solves run so far (one per angle, Mach sample and geometry)."""
@@ -123,9 +126,8 @@ class OASWorkspace:
         chordwise, spanwise = options["chordwise_panels"], options["spanwise_panels"]
         machs = _solved_machs(options)
         key = (planform.key, chordwise, spanwise, options["spacing"], options["compressible"], machs)
-        hit = self._planforms.get(key)
-        if hit is not None and (hit.gradients is not None or not derivatives):
-            self._planforms.move_to_end(key)
+        hit = self._planforms.get(key, derivatives)
+        if hit is not None:
             return hit
         mesh = wing_mesh(*planform.key, chordwise, spanwise, options["spacing"])
         solver = self.engine.solver(mesh.shape, options["compressible"])
@@ -151,10 +153,8 @@ class OASWorkspace:
         for array in (cl, cd, polynomial, polynomial_gradients):
             if array is not None:
                 array.setflags(write=False)
-        entry = self._planforms[key] = SolvedPlanform(cl, cd, gradients, polynomial, polynomial_gradients)
-        self._planforms.move_to_end(key)
-        while len(self._planforms) > self._planforms_kept:
-            self._planforms.popitem(last=False)
+        entry = SolvedPlanform(cl, cd, gradients, polynomial, polynomial_gradients)
+        self._planforms.put(key, entry, derivatives)
         return entry
 
 

@@ -18,7 +18,6 @@ through :meth:`~cdadt.models.TrapezoidalPlanform.geometry` differentiated in for
 
 from __future__ import annotations
 
-from collections import OrderedDict
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
@@ -29,6 +28,7 @@ from numpy.typing import ArrayLike
 
 from cdadt.models import AeroCoefficients, AerodynamicLoads, FlightCondition, LoadsError, Planform, TrapezoidalPlanform
 from cdadt.models.forward import FORWARD, jacobian
+from cdadt.models.store import SolvedStore
 from cdadt.models.validation import finite_vector, per_point
 from cdadt_openavl import lattice
 from cdadt_openavl.lattice import HalfWing, LatticeEngine, LatticeError, Polar
@@ -124,15 +124,21 @@ class LatticeWorkspace:
 
     Holds one :class:`~cdadt_openavl.lattice.LatticeEngine` — one reusable optvl solver per
     lattice density, updated in place, and the solved polars keyed by geometry, Mach sample and
-    density — and the last planforms solved at all samples, with their planform gradients, so
-    that the many evaluations of a mission at one geometry cost a lookup. Create one per study
-    with :meth:`OpenAVLLoads.new_workspace` and hand it to every build.
+    density — and the planforms solved at all samples (a :class:`~cdadt.models.store.SolvedStore`:
+    the last ``planforms`` solved with their planform gradients and, apart, the last
+    ``planforms`` solved for values only), so that the many evaluations of a study at one
+    geometry cost a lookup, and the wings a finite difference or a line search visits never push
+    out the ones whose derivatives were solved. Create one per study with
+    :meth:`OpenAVLLoads.new_workspace` and hand it to every build; one store handed to several
+    studies or checks serves each wing it holds to all of them.
     """
 
-    def __init__(self, cache_size: int = 256, planforms: int = 16) -> None:
+    def __init__(self, cache_size: int = 256, planforms: int = 64) -> None:
         self.engine = LatticeEngine(cache_size=cache_size)
-        self._planforms: OrderedDict[tuple, SolvedPlanform] = OrderedDict()
-        self._planforms_kept = planforms
+        self._planforms = SolvedStore(planforms)
+
+    def __len__(self) -> int:
+        return len(self._planforms)
 
     def solved(self, planform: TrapezoidalPlanform, options: Mapping[str, Any], derivatives: bool) -> SolvedPlanform:
         """Return (solving if needed) the planform's polars at every Mach sample of ``options``.
@@ -144,9 +150,8 @@ class LatticeWorkspace:
         """
         density = (options["chordwise_panels"], options["spanwise_panels"])
         key = (planform.key, density, tuple(options["mach_samples"]))
-        hit = self._planforms.get(key)
-        if hit is not None and (hit.planform_gradients is not None or not derivatives):
-            self._planforms.move_to_end(key)
+        hit = self._planforms.get(key, derivatives)
+        if hit is not None:
             return hit
         wing = HalfWing(**lattice_inputs(*planform.key))
         if derivatives:  # only drag is differentiated: no moment adjoints
@@ -175,10 +180,8 @@ class LatticeWorkspace:
             gradients = partials @ geometry
             gradients.setflags(write=False)
         terms = {term: np.array([getattr(polar, term) for polar in polars]) for term in _POLAR_TERMS}
-        entry = self._planforms[key] = SolvedPlanform(polars, MappingProxyType(terms), gradients)
-        self._planforms.move_to_end(key)
-        while len(self._planforms) > self._planforms_kept:
-            self._planforms.popitem(last=False)
+        entry = SolvedPlanform(polars, MappingProxyType(terms), gradients)
+        self._planforms.put(key, entry, derivatives)
         return entry
 
     def geometry_jacobian(self, planform: TrapezoidalPlanform) -> dict[str, np.ndarray]:
