@@ -12,12 +12,12 @@ Between Mach samples the polar coefficients are interpolated by the polynomial i
 dCD/dM within 2e-5 of the lattice's exact derivative (relative to its largest value). The Mach derivative
 reported is the interpolant's, so it is the exact derivative of the reported drag. Planform derivatives come from
 optvl's adjoint with respect to section chords, leading edges and reference data, chained
-through :meth:`~cdadt.models.TrapezoidalPlanform.geometry` differentiated by ``jax.jacfwd``.
+through :meth:`~cdadt.models.TrapezoidalPlanform.geometry` differentiated in forward mode
+(:func:`cdadt.models.forward.jacobian`).
 """
 
 from __future__ import annotations
 
-from collections import OrderedDict
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
@@ -27,6 +27,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from cdadt.models import AeroCoefficients, AerodynamicLoads, FlightCondition, LoadsError, Planform, TrapezoidalPlanform
+from cdadt.models.forward import FORWARD, jacobian
+from cdadt.models.store import SolvedStore
 from cdadt.models.validation import finite_vector, per_point
 from cdadt_openavl import lattice
 from cdadt_openavl.lattice import HalfWing, LatticeEngine, LatticeError, Polar
@@ -49,7 +51,7 @@ def lattice_inputs(area: Any, aspect_ratio: Any, sweep: Any, taper: Any, arrays:
     """Return the half wing's engine inputs from the four planform numbers, in ``arrays``.
 
     The one place the planform becomes a lattice: evaluated with numpy for the solve and with
-    ``jax.numpy`` for its Jacobian. Reference area, span and mean aerodynamic chord are the
+    :data:`cdadt.models.forward.FORWARD` for its Jacobian. Reference area, span and mean aerodynamic chord are the
     planform's own; the moment reference is the quarter point of the mean aerodynamic chord.
     """
     g = TrapezoidalPlanform.geometry(area, aspect_ratio, sweep, taper, arrays=arrays)
@@ -93,9 +95,7 @@ def _check_mach_samples(model_name: str, samples: Any) -> None:
 
 
 def _planform_inputs(planform_vector: Any) -> dict[str, Any]:
-    import jax.numpy as jnp
-
-    return lattice_inputs(*(planform_vector[i] for i in range(len(_PLANFORM_NAMES))), arrays=jnp)
+    return lattice_inputs(*(planform_vector[i] for i in range(len(_PLANFORM_NAMES))), arrays=FORWARD)
 
 
 @dataclass(frozen=True)
@@ -124,15 +124,21 @@ class LatticeWorkspace:
 
     Holds one :class:`~cdadt_openavl.lattice.LatticeEngine` — one reusable optvl solver per
     lattice density, updated in place, and the solved polars keyed by geometry, Mach sample and
-    density — and the last planforms solved at all samples, with their planform gradients, so
-    that the many evaluations of a mission at one geometry cost a lookup. Create one per study
-    with :meth:`OpenAVLLoads.new_workspace` and hand it to every build.
+    density — and the planforms solved at all samples (a :class:`~cdadt.models.store.SolvedStore`:
+    the last ``planforms`` solved with their planform gradients and, apart, the last
+    ``planforms`` solved for values only), so that the many evaluations of a study at one
+    geometry cost a lookup, and the wings a finite difference or a line search visits never push
+    out the ones whose derivatives were solved. Create one per study with
+    :meth:`OpenAVLLoads.new_workspace` and hand it to every build; one store handed to several
+    studies or checks serves each wing it holds to all of them.
     """
 
-    def __init__(self, cache_size: int = 256, planforms: int = 16) -> None:
+    def __init__(self, cache_size: int = 256, planforms: int = 64) -> None:
         self.engine = LatticeEngine(cache_size=cache_size)
-        self._planforms: OrderedDict[tuple, SolvedPlanform] = OrderedDict()
-        self._planforms_kept = planforms
+        self._planforms = SolvedStore(planforms)
+
+    def __len__(self) -> int:
+        return len(self._planforms)
 
     def solved(self, planform: TrapezoidalPlanform, options: Mapping[str, Any], derivatives: bool) -> SolvedPlanform:
         """Return (solving if needed) the planform's polars at every Mach sample of ``options``.
@@ -144,9 +150,8 @@ class LatticeWorkspace:
         """
         density = (options["chordwise_panels"], options["spanwise_panels"])
         key = (planform.key, density, tuple(options["mach_samples"]))
-        hit = self._planforms.get(key)
-        if hit is not None and (hit.planform_gradients is not None or not derivatives):
-            self._planforms.move_to_end(key)
+        hit = self._planforms.get(key, derivatives)
+        if hit is not None:
             return hit
         wing = HalfWing(**lattice_inputs(*planform.key))
         if derivatives:  # only drag is differentiated: no moment adjoints
@@ -175,24 +180,17 @@ class LatticeWorkspace:
             gradients = partials @ geometry
             gradients.setflags(write=False)
         terms = {term: np.array([getattr(polar, term) for polar in polars]) for term in _POLAR_TERMS}
-        entry = self._planforms[key] = SolvedPlanform(polars, MappingProxyType(terms), gradients)
-        self._planforms.move_to_end(key)
-        while len(self._planforms) > self._planforms_kept:
-            self._planforms.popitem(last=False)
+        entry = SolvedPlanform(polars, MappingProxyType(terms), gradients)
+        self._planforms.put(key, entry, derivatives)
         return entry
 
     def geometry_jacobian(self, planform: TrapezoidalPlanform) -> dict[str, np.ndarray]:
         """Return d(engine input)/d(area, AR, sweep, taper), each of shape ``input.shape + (4,)``.
 
-        Evaluated eagerly (no ``jax.jit``): it is needed once per geometry, next to a lattice
-        solve, and compiling it would cost more than every later call saves.
+        Forward mode through the same statement the solve uses (:func:`lattice_inputs`), exact
+        and far cheaper than the lattice solve beside it.
         """
-        import jax
-        from jax.experimental import enable_x64
-
-        with enable_x64():
-            jacobian = jax.jacfwd(_planform_inputs)(np.asarray(planform.key, dtype=np.float64))
-            return {name: np.asarray(value, dtype=float) for name, value in jacobian.items()}
+        return jacobian(_planform_inputs, np.asarray(planform.key, dtype=np.float64))
 
     def close(self) -> None:
         """Release the solvers' temporary files now rather than at exit."""
