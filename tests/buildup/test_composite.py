@@ -50,7 +50,7 @@ def test_composite_is_a_model_named_by_its_parts_with_the_union_of_dependences()
 def test_drag_is_the_base_plus_each_increment_above_cd0_and_lift_is_the_base():
     wing = next(panel_wings()).planform
     condition = panel_condition()
-    cd0 = np.array([0.018, 0.02, 0.022, 0.025])  # one per point, to catch a scalar-only rule
+    cd0 = np.linspace(0.018, 0.025, len(condition))  # one per point, to catch a scalar-only rule
     model = compose(PolarLoads, KornWaveLoads, ViscousLiftLoads)
     coefficients, gradients = evaluate(model, wing, condition, cd0)
     parts = [evaluate(part, wing, condition, cd0) for part in model.parts()]
