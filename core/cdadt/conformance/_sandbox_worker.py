@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from cdadt.conformance._worker import _protocol_stream
+from cdadt.conformance._protocol import protocol_stream
 
 __all__ = ["main", "wing_from_job", "wing_job"]
 
@@ -70,7 +70,7 @@ def evaluation_bits(model: Any, wing: Any, workspace: object, gradients: bool = 
 
 def main() -> int:
     """Run one job; exit 0 when it was answered (whatever the answers)."""
-    stream = _protocol_stream()
+    stream = protocol_stream()
     job = json.loads(sys.stdin.readline())
     try:
         from cdadt.conformance.recipes import model_from_recipe

@@ -32,16 +32,9 @@ from importlib import metadata
 from typing import IO, Any
 
 from cdadt._interrupts import StopState, Terminated, exit_status, stop_on_signals
+from cdadt.conformance._protocol import protocol_stream
 
 __all__ = ["main"]
-
-
-def _protocol_stream() -> IO[str]:
-    """Return a private copy of stdout for the protocol, and point fd 1 at stderr for everyone else."""
-    sys.stdout.flush()
-    stream = os.fdopen(os.dup(1), "w", buffering=1)
-    os.dup2(2, 1)
-    return stream
 
 
 def _entry_points(value: str | None) -> list[metadata.EntryPoint] | None:
@@ -157,7 +150,7 @@ def main(argv: list[str] | None = None) -> int:
     if not args.list and not args.model and not args.case:
         parser.error("give a model name, --case or --list")
     faulthandler.enable()  # a native crash leaves its Python traceback on stderr for the report
-    stream = _protocol_stream()
+    stream = protocol_stream()
     with stop_on_signals(label="cdadt check worker") as stop:
         if not args.list and stat.S_ISFIFO(os.fstat(0).st_mode):
             threading.Thread(target=_stop_when_parent_goes, args=(stop,), daemon=True).start()

@@ -136,7 +136,7 @@ def concurrent_answers(model: type[AerodynamicLoads], wings: list[PanelWing], di
     with contextlib.ExitStack() as stack:
         errors = [stack.enter_context(tempfile.TemporaryFile(mode="w+")) for _ in wings]
         processes = [_start(recipe, wing, directory, error) for wing, error in zip(wings, errors, strict=True)]
-        stack.callback(lambda: [process.kill() for process in processes if process.poll() is None])
+        stack.callback(_close, processes)
         for process, error in zip(processes, errors, strict=True):  # every one ready before any starts
             message = _read(process, error)
             if "error" in message:
@@ -157,6 +157,17 @@ def concurrent_answers(model: type[AerodynamicLoads], wings: list[PanelWing], di
             answers.append(message["results"])
             process.wait(SANDBOX_TIMEOUT)
     return answers
+
+
+def _close(processes: list[subprocess.Popen]) -> None:
+    """Stop any process still running and close every pipe (an open pipe is a ResourceWarning)."""
+    for process in processes:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+        for pipe in (process.stdin, process.stdout, process.stderr):
+            if pipe is not None:
+                pipe.close()
 
 
 def _first_difference(expected: dict[str, list[str]], actual: dict[str, list[str]]) -> str | None:

@@ -219,7 +219,14 @@ class OpenAeroStructLoads(AerodynamicLoads):
     CHECK_OPTIONS: ClassVar[tuple[Mapping[str, Any], ...]] = (
         # The other branch of every switch, on a small mesh: incompressible (no Mach samples), the
         # wave drag on, cosine spacing.
-        {"chordwise_panels": 2, "spanwise_panels": 6, "spacing": "cosine", "compressible": False, "with_wave": True},
+        {
+            "chordwise_panels": 2,
+            "spanwise_panels": 6,
+            "spacing": "cosine",
+            "compressible": False,
+            "with_wave": True,
+            "mesh_extrapolation": False,
+        },
     )
     ENVELOPE: ClassVar[Mapping[str, tuple[float, float]]] = MappingProxyType({"mach": (0.0, 0.9)})
     """Compressible: the Mach numbers solved, from the first to the last of ``mach_samples``."""

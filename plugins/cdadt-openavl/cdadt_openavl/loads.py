@@ -241,7 +241,11 @@ class OpenAVLLoads(AerodynamicLoads):
         super().__init_subclass__(**kwargs)
         # configured() makes a subclass per option set: its envelope is its own Mach samples' range.
         samples = cls.options["mach_samples"]
-        cls.ENVELOPE = MappingProxyType({"mach": (float(samples[0]), float(samples[-1]))})
+        try:
+            low, high = float(samples[0]), float(samples[-1])
+        except (TypeError, ValueError, IndexError):
+            return  # not a sequence of numbers: check_options refuses it by name when the model is built
+        cls.ENVELOPE = MappingProxyType({"mach": (low, high)})
 
     def __init__(self, zero_lift_drag: ArrayLike, workspace: LatticeWorkspace) -> None:
         self._zero_lift_drag = finite_vector("zero_lift_drag", zero_lift_drag, LoadsError)
