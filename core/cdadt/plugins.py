@@ -261,6 +261,7 @@ def unknown_model_message(model_name: str, installed: Sequence[str], where: str 
 
     Examples
     --------
+    >>> from cdadt.plugins import unknown_model_message
     >>> print(unknown_model_message("vortex_latice", ["korn_wave", "vortex_lattice"]))
     no installed loads model is named 'vortex_latice'; did you mean vortex_lattice? installed: korn_wave, vortex_lattice
     """
@@ -317,6 +318,7 @@ def api_incompatibility(required: tuple[int, int], provided: tuple[int, int] = A
 
     Examples
     --------
+    >>> from cdadt.plugins import api_incompatibility
     >>> api_incompatibility((2, 0), (1, 1))
     'written for models API 2.0; this cdadt provides 1.1'
     >>> api_incompatibility((1, 0), (1, 1)) is None

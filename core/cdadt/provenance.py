@@ -125,6 +125,7 @@ def case_hash(case: Case) -> str:
     Examples
     --------
     >>> from cdadt.cases import load_case
+    >>> from cdadt.provenance import case_hash
     >>> case_hash(load_case()) == case_hash(load_case(settings=["title='another name'"]))
     True
     >>> case_hash(load_case()) == case_hash(load_case(settings=["mission.range_nmi=2000"]))
@@ -147,6 +148,7 @@ def provenance_differences(recorded: Mapping[str, Any] | None, current: Mapping[
 
     Examples
     --------
+    >>> from cdadt.provenance import provenance_differences
     >>> old = {"cdadt": "0.1.0", "packages": {"numpy": "1.26.4"}, "case_hash": "sha256:aa"}
     >>> provenance_differences(old, {**old, "cdadt": "0.2.0", "packages": {"numpy": "2.0.0"}})
     ['cdadt: was 0.1.0, now 0.2.0', 'numpy: was 1.26.4, now 2.0.0']
@@ -176,6 +178,7 @@ def conformance_statement(provenance: Mapping[str, Any]) -> str:
 
     Examples
     --------
+    >>> from cdadt.provenance import conformance_statement
     >>> conformance_statement({"cdadt": "0.1.0", "models_api": "1.1"})
     'passes cdadt check (cdadt 0.1.0, models API 1.1)'
     """

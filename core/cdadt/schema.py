@@ -18,6 +18,7 @@ their tables from here, whatever each of them may import.
 
 Examples
 --------
+>>> from cdadt.schema import LOADS_INPUTS, objective_result
 >>> LOADS_INPUTS["area"].variable, LOADS_INPUTS["area"].units, LOADS_INPUTS["area"].planform_field
 ('ac|geom|wing|S_ref', 'm**2', 'area')
 >>> objective_result("block_fuel").key, objective_result("block_fuel").units

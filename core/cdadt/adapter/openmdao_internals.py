@@ -16,9 +16,9 @@ private name or text                      what cdadt needs it for
 ``ScipyOptimizeDriver._con_cache``        the constraint values SciPy's constraint callbacks
                                           read after the objective's
 ``ScipyOptimizeDriver._exc_info``         the error the driver re-raises once SciPy stops
-``ScipyOptimizeDriver._scipy_optimize_    SciPy's ``OptimizeResult``: its message and
-result``                                  iteration count (``run_driver()``'s result has
-                                          neither)
+``_scipy_optimize_result``                ``ScipyOptimizeDriver``'s copy of SciPy's
+                                          ``OptimizeResult``: its message and iteration
+                                          count (``run_driver()``'s result has neither)
 ``Driver._get_recorder_metadata``         mark a failed iterate in the record
 ``Driver._problem``                       the problem a driver runs (a weak reference)
 ``NewtonSolver._norm0``                   the residual norm a failed solve started from

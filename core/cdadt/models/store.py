@@ -12,6 +12,7 @@ replaces a values-only entry of the same key when it is solved.
 
 Examples
 --------
+>>> from cdadt.models.store import SolvedStore
 >>> store = SolvedStore(kept=2)
 >>> store.put("wing A", "values of A", derivatives=False)
 >>> store.get("wing A", derivatives=True) is None  # values alone do not answer for derivatives
