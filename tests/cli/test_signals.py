@@ -57,7 +57,7 @@ def stopped(argv: list[str], moment: str | None, signum: int, cwd: Path, settle:
         assert process.stderr is not None
         for line in process.stderr:
             seen.append(line)
-            if moment in line:
+            if moment is not None and moment in line:
                 reached.set()
         reached.set()
 
