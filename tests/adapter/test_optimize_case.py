@@ -92,7 +92,7 @@ def test_parse_band_refuses_bad_bands_by_name(entry, require, message):
     ],
 )
 def test_bad_optimize_section_is_refused_by_name(setting, message):
-    with pytest.raises(CaseError, match="b738_wing.toml: " + re.escape(message)):
+    with pytest.raises(CaseError, match=re.escape(f"--set {setting!r}: {message}")):
         wing_case(setting)
 
 

@@ -30,6 +30,7 @@ from cdadt.cases.errors import CaseError
 from cdadt.cases.files import default_case_path, read_case_table
 from cdadt.cases.inputs import AIRCRAFT_INPUTS
 from cdadt.cases.optimize import OptimizeSettings, parse_optimize
+from cdadt.cases.origins import Origins
 from cdadt.cases.sweep import SweepSettings, parse_sweep
 from cdadt.cases.validation import check_in_range, check_keys, integer, number, require_table, string, unit_string
 
@@ -165,6 +166,9 @@ class Case:
     ----------
     source : str
         Where it was read from, for messages.
+    origins : Origins
+        Where each value came from (the file and line, ``--model`` or a ``--set``), for messages:
+        :meth:`where`.
     aircraft : Mapping[str, Quantity]
         Every name of :data:`~cdadt.cases.inputs.AIRCRAFT_INPUTS`, before overrides.
     overrides : Mapping[str, Quantity]
@@ -183,29 +187,44 @@ class Case:
     optimize: OptimizeSettings | None = None
     sweep: SweepSettings | None = None
     """The ``[sweep]`` section, if the case has one."""
+    origins: Origins | None = field(default=None, compare=False, repr=False)
+
+    def where(self, key: str) -> str:
+        """Return where the value at dotted ``key`` came from: the file and line, ``--model`` or a ``--set``."""
+        return (self.origins or Origins(self.source)).where(key)
 
     def aircraft_inputs(self) -> dict[str, Quantity]:
         """Return the aircraft data with the overrides applied, in analysis order."""
         return {name: self.overrides.get(name, self.aircraft[name]) for name in AIRCRAFT_INPUTS}
 
 
-def parse_case(table: Mapping[str, Any], source: str = "<case>") -> Case:
+def parse_case(table: Mapping[str, Any], source: str = "<case>", origins: Origins | None = None) -> Case:
     """Validate a raw case table and return the :class:`Case` it describes.
 
     A case without an ``[aircraft]`` table flies the shipped B738 data.
 
+    Parameters
+    ----------
+    table : Mapping
+        The raw case table.
+    source : str
+        The file it was read from.
+    origins : Origins, optional
+        Where each value came from. Default: all from ``source``.
+
     Raises
     ------
     CaseError
-        Naming the first bad key, prefixed by ``source``.
+        Naming the first bad key, prefixed by where its value came from.
     """
+    origins = origins if origins is not None else Origins(source)
     try:
-        return _parse(table, source)
+        return _parse(table, source, origins)
     except CaseError as exc:
-        raise CaseError(f"{source}: {exc}") from None
+        raise CaseError(origins.blame(str(exc))) from None
 
 
-def _parse(table: Mapping[str, Any], source: str) -> Case:
+def _parse(table: Mapping[str, Any], source: str, origins: Origins) -> Case:
     check_keys("", table, ("title", "model", "mission", "solver", "aircraft", "overrides", "optimize", "sweep"))
     title = string("title", table.get("title", ""))
     if "aircraft" in table:
@@ -222,6 +241,7 @@ def _parse(table: Mapping[str, Any], source: str) -> Case:
         overrides=_aircraft("overrides", require_table("overrides", table.get("overrides", {})), complete=False),
         optimize=parse_optimize(table["optimize"]) if "optimize" in table else None,
         sweep=parse_sweep(table["sweep"]) if "sweep" in table else None,
+        origins=origins,
     )
 
 

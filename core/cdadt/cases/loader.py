@@ -22,6 +22,7 @@ from typing import Any
 from cdadt.cases.case import Case, ModelChoice, parse_case, parse_model
 from cdadt.cases.errors import CaseError
 from cdadt.cases.files import check_nesting, default_case_path, read_case_table
+from cdadt.cases.origins import Origins
 from cdadt.cases.settings import apply_settings, parse_setting
 
 __all__ = ["LoadedCase", "load", "load_case", "model_choice"]
@@ -70,7 +71,8 @@ def load(
     Raises
     ------
     CaseError
-        Naming the file and the first bad key.
+        Naming the first bad key and where its value came from: the file and line, ``--model``
+        or the ``--set``.
     """
     where = path if path is not None else (default if default is not None else default_case_path())
     source = str(where)
@@ -85,7 +87,8 @@ def load(
         check_nesting(table, "the case with its --set values")
     except CaseError as exc:
         raise CaseError(f"{source}: {exc}") from None
-    return LoadedCase(source, table, parse_case(table, source))
+    origins = Origins.of(source, model=model, settings=settings)
+    return LoadedCase(source, table, parse_case(table, source, origins))
 
 
 def load_case(path: str | Path | None = None, *, model: str | None = None, settings: Iterable[str] = ()) -> Case:

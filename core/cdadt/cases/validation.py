@@ -181,7 +181,7 @@ def check_case_units(case: Case, tools: UnitTools) -> None:
     """
     for section, quantities in (("aircraft", case.aircraft), ("overrides", case.overrides)):
         for name, quantity in quantities.items():
-            key = f"{case.source}: {section}.{name}"
+            key = f"{case.where(f'{section}.{name}')}: {section}.{name}"
             check_units(key, quantity.units, AIRCRAFT_INPUTS[name], tools)
             check_in_range(key, name, quantity.value, quantity.units, tools)
 

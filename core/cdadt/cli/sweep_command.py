@@ -270,7 +270,7 @@ def _plan(args: argparse.Namespace) -> SweepPlan:
         from dataclasses import replace
 
         settings = replace(settings, result=_check_result(args.result))
-    return SweepPlan.create(loaded.table, loaded.source, settings)
+    return SweepPlan.create(loaded.table, loaded.source, settings, loaded.case.origins)
 
 
 def _check_result(result: str) -> str:

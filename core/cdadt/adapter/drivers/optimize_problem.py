@@ -96,7 +96,7 @@ def check_optimize(case: Case) -> OptimizeSettings:
         raise CaseError(f"{case.source}: the case has no [optimize] section; see `cdadt optimize --help`")
     aircraft = case.aircraft_inputs()
     for name, band in settings.design.items():
-        key = f"{case.source}: optimize.design.{name}"
+        key = f"{case.where(f'optimize.design.{name}')}: optimize.design.{name}"
         check_band(key, name, (band.lower, band.upper), band.units, OpenMDAOUnits)
         start = aircraft[name]
         value = start.value
@@ -109,7 +109,7 @@ def check_optimize(case: Case) -> OptimizeSettings:
                 f"--set 'overrides.{name}=...'"
             )
     for name, band in settings.constraints.items():
-        key = f"{case.source}: optimize.constraints.{name}"
+        key = f"{case.where(f'optimize.constraints.{name}')}: optimize.constraints.{name}"
         if name == settings.objective:
             raise CaseError(f"{key}: {name} is the objective; it cannot also be constrained")
         check_units(key, band.units, CONSTRAINTS[name], OpenMDAOUnits)

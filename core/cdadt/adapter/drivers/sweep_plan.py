@@ -22,6 +22,7 @@ from openmdao.utils.units import convert_units
 
 from cdadt.adapter.solve.study import OpenMDAOUnits, check_units, resolve_model
 from cdadt.cases import Case, CaseError, parse_case
+from cdadt.cases.origins import Origins
 from cdadt.cases.sweep import SweepBand, SweepLimits, SweepSettings
 from cdadt.cases.validation import check_band
 from cdadt.schema import WING_AREA, WING_ASPECT_RATIO
@@ -98,8 +99,12 @@ class SweepPlan:
     points: tuple[Mapping[str, float], ...]
 
     @classmethod
-    def create(cls, table: Mapping[str, Any], source: str, settings: SweepSettings) -> SweepPlan:
+    def create(
+        cls, table: Mapping[str, Any], source: str, settings: SweepSettings, origins: Origins | None = None
+    ) -> SweepPlan:
         """Validate ``settings`` against the case and expand the design.
+
+        ``origins`` says where the case's values came from, for messages (default: all from ``source``).
 
         Raises
         ------
@@ -107,10 +112,12 @@ class SweepPlan:
             If the case or the sweep settings cannot be flown.
         """
         plan = cls(table, source, settings.validated(), ())
-        case = plan.case()
-        resolve_model(case.model, source)  # an unknown model is the sweep's refusal, not every point's failure
+        origins = origins if origins is not None else Origins(source)
+        case = replace(plan.case(), origins=origins)
+        # An unknown model is the sweep's refusal, not every point's failure.
+        resolve_model(case.model, origins.where("model.name"))
         check_units(case)
-        _check_band_units(settings.bands, source)
+        _check_band_units(settings.bands, origins)
         plan = replace(plan, points=tuple(design_points(plan.settings)))
         for index, point in enumerate(plan.points):
             # Every point is validated as the case it is, before the first one is flown.
@@ -247,7 +254,8 @@ def wing_span(case: Case) -> float:
     return math.sqrt(area_m2 * aircraft[WING_ASPECT_RATIO].value)
 
 
-def _check_band_units(bands: Sequence[SweepBand], source: str) -> None:
+def _check_band_units(bands: Sequence[SweepBand], origins: Origins) -> None:
     for band in bands:
         bounds = band.values if band.values is not None else (band.lower, band.upper)
-        check_band(f"{source}: sweep.vary.{band.name}", band.name, bounds, band.units, OpenMDAOUnits)
+        key = f"sweep.vary.{band.name}"
+        check_band(f"{origins.where(key)}: {key}", band.name, bounds, band.units, OpenMDAOUnits)

@@ -54,6 +54,14 @@ study's problem leaves them out of what a recorder attached to it stores.
 def resolve_model(choice: ModelChoice, source: str = "<case>") -> type[AerodynamicLoads]:
     """Return the installed model ``choice`` names, configured with its options (a composite for a buildup).
 
+    Parameters
+    ----------
+    choice : ModelChoice
+        The case's model.
+    source : str
+        Where the model was named, for messages: the case file and line, or ``--model NAME``
+        (:meth:`~cdadt.cases.Case.where`).
+
     Raises
     ------
     CaseError
@@ -147,7 +155,7 @@ class Study:
         comm: Any = None,
     ) -> None:
         self.case = load_case() if case is None else case
-        self.model = resolve_model(self.case.model, self.case.source) if model is None else model
+        self.model = resolve_model(self.case.model, self.case.where("model.name")) if model is None else model
         check_units(self.case)
         self.starts = tuple(default_starts(self.model) if starts is None else starts)
         self.problem: om.Problem | None = None
