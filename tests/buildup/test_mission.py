@@ -1,6 +1,6 @@
 """The B738 sizing mission flown with the drag buildup vortex_lattice+korn_wave+viscous_lift.
 
-One converged mission (11 nodes per phase) is shared by the module; its block-fuel totals with
+One converged mission (3 nodes per phase) is shared by the module; its block-fuel totals with
 respect to the four planform inputs are checked against central finite differences (relative
 step 1e-5, every point a re-converged mission) to 1e-5 relative, as for the plain lattice.
 """
@@ -15,12 +15,12 @@ from cdadt.models import CompositeLoads, CompositeWorkspace
 
 pytestmark = pytest.mark.slow
 
-NUM_NODES = 11
+NUM_NODES = 3  # plumbing and derivatives: 11 nodes are for parity and published numbers
 PLANFORM = ["ac|geom|wing|S_ref", "ac|geom|wing|AR", "ac|geom|wing|c4sweep", "ac|geom|wing|taper"]
 TOTALS_RTOL = 1e-5
 COMPOSITE = "vortex_lattice+korn_wave+viscous_lift"
-# The plain lattice's B738 at 11 nodes (tests/openavl/test_mission.py).
-LATTICE = {"mtow_kg": 76460.6, "block_fuel_kg": 14615.7}
+# The plain lattice's B738 at 3 nodes per phase (tests/openavl/test_mission.py).
+LATTICE = {"mtow_kg": 76483.6, "block_fuel_kg": 14632.7}
 
 
 @pytest.fixture(scope="module")

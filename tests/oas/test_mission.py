@@ -1,6 +1,6 @@
 """The B738 sizing mission flown with openaerostruct: convergence, results, block-fuel totals, workspaces.
 
-One converged mission (11 nodes per phase) is shared by the module. Its block-fuel totals with
+One converged mission (3 nodes per phase) is shared by the module. Its block-fuel totals with
 respect to the four planform inputs are checked against central finite differences (relative
 step 1e-5, every point a re-converged mission): they must agree to 1e-5 relative. Then a
 vortex_lattice study is flown in the same process, to show the two stores never mix.
@@ -16,12 +16,12 @@ from cdadt_oas import OASWorkspace, OpenAeroStructLoads
 
 pytestmark = pytest.mark.slow
 
-NUM_NODES = 11
+NUM_NODES = 3  # plumbing and derivatives: 11 nodes are for parity and published numbers
 PLANFORM = ["ac|geom|wing|S_ref", "ac|geom|wing|AR", "ac|geom|wing|c4sweep", "ac|geom|wing|taper"]
 TOTALS_RTOL = 1e-5
 B738 = TrapezoidalPlanform(area=124.6, aspect_ratio=9.45, sweep=25.0, taper=0.159)
-# parabolic_polar's B738 at 11 nodes, rounded (B738_PUBLISHED in tests/conftest.py).
-POLAR = {"mtow_kg": 78345.246, "oew_kg": 41748.241, "block_fuel_kg": 15976.705, "tofl_m": 1599.504}
+# parabolic_polar's B738 at 3 nodes per phase, rounded (tests/conftest.py has its 11-node published numbers).
+POLAR = {"mtow_kg": 78356.955, "oew_kg": 41750.729, "block_fuel_kg": 15985.464, "tofl_m": 1600.004}
 MESHES = ((2, 6, True), (3, 9, True), (4, 12, True))
 """The meshes of the default extrapolation to the converged mesh: half, three quarters and all of 4 x 12."""
 

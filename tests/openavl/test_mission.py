@@ -1,10 +1,10 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The B738 sizing mission flown with vortex_lattice: convergence, results and block-fuel totals.
 
-One converged mission (11 nodes per phase, ~10 s) is shared by every test of the module. Its
+One converged mission (3 nodes per phase) is shared by every test of the module. Its
 block-fuel totals with respect to the four planform inputs are checked against central finite
-differences (relative step 1e-5, every point a re-converged mission, ~25 s for the eight):
-they must agree to 1e-5 relative; measured: 6e-7 for taper, 5e-8 for S_ref, 3e-8 for c4sweep,
+differences (relative step 1e-5, every point a re-converged mission): they must agree to 1e-5
+relative; measured at 11 nodes: 6e-7 for taper, 5e-8 for S_ref, 3e-8 for c4sweep,
 6e-9 for AR.
 """
 
@@ -15,7 +15,7 @@ from cdadt.adapter import AerodynamicLoadsComp, Study
 from cdadt.cases import load_case
 from cdadt_openavl import LatticeWorkspace, OpenAVLLoads
 
-NUM_NODES = 11
+NUM_NODES = 3  # plumbing and derivatives: 11 nodes are for parity and published numbers
 PLANFORM = ["ac|geom|wing|S_ref", "ac|geom|wing|AR", "ac|geom|wing|c4sweep", "ac|geom|wing|taper"]
 TOTALS_RTOL = 1e-5
 
@@ -30,8 +30,8 @@ def study():
     study.workspace.close()
 
 
-# parabolic_polar's B738 at 11 nodes, rounded (B738_PUBLISHED in tests/conftest.py).
-POLAR = {"mtow_kg": 78345.246, "oew_kg": 41748.241, "block_fuel_kg": 15976.705, "tofl_m": 1599.504}
+# parabolic_polar's B738 at 3 nodes per phase, rounded (tests/conftest.py has its 11-node published numbers).
+POLAR = {"mtow_kg": 78356.955, "oew_kg": 41750.729, "block_fuel_kg": 15985.464, "tofl_m": 1600.004}
 
 
 def test_mission_converges_with_every_stage(study):
@@ -59,11 +59,11 @@ def test_results_are_a_b738_and_differ_plausibly_from_the_polar(study):
     assert 0.95 * POLAR["mtow_kg"] < result.mtow_kg < POLAR["mtow_kg"]
     assert 0.9 * POLAR["tofl_m"] < result.tofl_m < POLAR["tofl_m"]
     assert result.oew_kg == pytest.approx(POLAR["oew_kg"], rel=0.05)
-    # This mission's own figures at the default lattice (6 x 20, 9 Mach samples), within what a
-    # change of Mach samples or spacing may move them, so a regression still shows.
-    assert result.mtow_kg == pytest.approx(76460.6, rel=1e-3)
-    assert result.block_fuel_kg == pytest.approx(14615.7, rel=1e-3)
-    assert result.tofl_m == pytest.approx(1505.7, rel=1e-3)
+    # This mission's own figures at the default lattice (6 x 20, 9 Mach samples) and 3 nodes, within
+    # what a change of Mach samples or spacing may move them, so a regression still shows.
+    assert result.mtow_kg == pytest.approx(76483.6, rel=1e-3)
+    assert result.block_fuel_kg == pytest.approx(14632.7, rel=1e-3)
+    assert result.tofl_m == pytest.approx(1506.5, rel=1e-3)
     for phase, values in result.profile.items():
         assert np.all(values["drag_N"] > 0.0), phase
         assert np.all(values["mach"] <= OpenAVLLoads.options["mach_samples"][-1]), phase
