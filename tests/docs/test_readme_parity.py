@@ -39,3 +39,15 @@ def test_the_readme_shows_what_the_first_command_prints(capsys):
         line for line in printed if not line.startswith("wall time")
     ]
     assert any(line.startswith("wall time") for line in shown)
+
+
+def readme_command(marker: str) -> str:
+    """The shell line under ``<!-- marker -->`` in the README, as ``.ci/run`` reads it."""
+    block = re.search(rf"<!-- {marker} -->\n```sh\n(.*?)\n```", (ROOT / "README.md").read_text(), re.S)
+    assert block, f"the README has no command under <!-- {marker} -->"
+    return block.group(1).strip()
+
+
+@pytest.mark.parametrize("marker", ["main-command", "test-command"])
+def test_the_getting_started_page_shows_the_readmes_commands(marker):
+    assert readme_command(marker) in (ROOT / "docs" / "getting-started.rst").read_text()
