@@ -1,7 +1,8 @@
 """The verification report's script runs, writes what it declares, and covers what the page includes.
 
-The quick run (no missions, reduced studies) takes ~12 s; the missions are covered by
-tests/adapter/test_mission.py, and the full script runs in CI before the Sphinx build.
+The quick run (no missions, reduced studies, its sections in parallel) takes ~12 s on a quiet
+machine; the missions are covered by tests/adapter/test_mission.py, and the full script runs in
+CI before the Sphinx build.
 """
 
 from __future__ import annotations
@@ -68,7 +69,7 @@ def quick_run(tmp_path_factory, generate):
         capture_output=True,
         text=True,
         env=environment,
-        timeout=300,
+        timeout=900,  # a bound against a hang, not a speed test: a loaded machine takes minutes
         check=False,
     )
     return completed, output
@@ -114,3 +115,16 @@ def test_quick_gradient_tables_cover_every_declared_name(quick_run, generate):
         declared = [n for n in CHECKED_NAMES if n in get_model(name).DRAG_DEPENDS_ON]
         rows = list(csv.DictReader((output / f"gradients_{name}.csv").open()))
         assert [row["Gradient"] for row in rows] == [f"dCD/d{n}" for n in declared]
+
+
+def test_one_section_run_alone_writes_its_declared_files(generate, tmp_path):
+    # What each process of a parallel run (and the whole of a --jobs 1 run) does per section.
+    written, seconds = generate.run_section("korn_oas", tmp_path, True)
+    assert sorted(path.name for path in written) == sorted(generate.OUTPUTS["korn_oas"])
+    assert all(path.stat().st_size > 0 for path in written) and seconds >= 0.0
+
+
+def test_no_jobs_is_refused(generate, capsys):
+    with pytest.raises(SystemExit) as refused:
+        generate.main(["--jobs", "0", "--output", "unused"])
+    assert refused.value.code == 2 and "--jobs must be at least 1, got 0" in capsys.readouterr().err
