@@ -43,6 +43,21 @@ def test_a_value_from_the_command_line_is_blamed_on_the_option_not_the_case_file
     assert ".toml" not in completed.err, completed.err
 
 
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--set", "model.no_such_option=1"], "--set 'model.no_such_option=1': model: parabolic_polar has no option"),
+        (
+            ["--model", "vortex_lattice", "--set", "model.spanwise_panels=0"],
+            "--set 'model.spanwise_panels=0': model: vortex_lattice: spanwise_panels must be >= 1, got 0",
+        ),
+    ],
+    ids=["unknown option", "refused option value"],
+)
+def test_a_model_option_from_the_command_line_is_blamed_on_its_set(cdadt, args, message):
+    assert_refused(cdadt("run", *args), message, as_json=False)
+
+
 def test_a_misspelled_model_is_answered_with_the_close_names(cdadt):
     completed = cdadt("run", "--model", "vortex_latice")
     assert_refused(completed, "did you mean vortex_lattice?", as_json=False)

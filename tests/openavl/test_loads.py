@@ -139,7 +139,7 @@ def test_mach_outside_the_samples_is_a_loads_error(workspace):
 @pytest.mark.parametrize(
     ("options", "message"),
     [
-        ({"chordwise_panels": 0}, "nchord must be >= 1"),
+        ({"chordwise_panels": 0}, "chordwise_panels must be >= 1"),
         ({"spanwise_panels": 501}, "exceeds optvl's strip limit"),
         ({"chordwise_panels": 26, "spanwise_panels": 200}, "exceeds the cap of 2000 vortices"),
         ({"mach_samples": (0.5, 0.3)}, "strictly increasing"),

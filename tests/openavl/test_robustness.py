@@ -84,8 +84,8 @@ def test_nan_or_negative_mach_cannot_be_a_flight_condition(mach):
 @pytest.mark.parametrize(
     ("options", "message"),
     [
-        ({"spanwise_panels": 0}, "nspan must be >= 1, got 0"),
-        ({"chordwise_panels": 0}, "nchord must be >= 1, got 0"),
+        ({"spanwise_panels": 0}, "spanwise_panels must be >= 1, got 0"),
+        ({"chordwise_panels": 0}, "chordwise_panels must be >= 1, got 0"),
         ({"chordwise_panels": 26, "spanwise_panels": 200}, "5200 exceeds the cap of 2000 vortices"),
         ({"chordwise_panels": 40, "spanwise_panels": 200}, "8000 exceeds the cap of 2000 vortices"),
         (

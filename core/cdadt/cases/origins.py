@@ -22,6 +22,11 @@ _ASSIGNMENT = re.compile(rf"^\s*({_BARE_OR_QUOTED}(?:\s*\.\s*{_BARE_OR_QUOTED})*
 _PART = re.compile(r"\"([^\"]*)\"|'([^']*)'|([A-Za-z0-9_\-|]+)")
 
 
+def _names(name: str, message: str) -> bool:
+    """Whether ``message`` names ``name`` as a word of its own (not inside a longer name)."""
+    return re.search(rf"(?<![\w|]){re.escape(name)}(?![\w|])", message) is not None
+
+
 def _parts(dotted: str) -> tuple[str, ...]:
     return tuple(next(group for group in match.groups() if group is not None) for match in _PART.finditer(dotted))
 
@@ -103,12 +108,21 @@ class Origins:
     def blame(self, message: str) -> str:
         """Prefix ``message`` with where the key it is about came from.
 
-        The key is the one the message starts with (``mission.num_nodes must be ...``) or, failing
-        that, the first quoted one (``unknown key 'optimize.start'``).
+        The key is the one the message starts with (``mission.num_nodes must be ...``), or a quoted
+        one (``unknown key 'optimize.start'``), or a name under the leading key that the message
+        names (``model: ... spanwise_panels must be >= 1``); one given on the command line wins.
         """
         leading = _LEADING_KEY.match(message)
         keys = [leading.group(1)] if leading else []
         keys += [quoted.group(1) for quoted in _QUOTED_KEY.finditer(message)]
+        if keys:
+            # "model: ... no option 'spanwise_panels'": the key under the leading one that is quoted,
+            # more specific than the leading one.
+            keys[:0] = [
+                ".".join(path)
+                for path, _ in self.given
+                if len(path) > 1 and ".".join(path[:-1]) == keys[0] and _names(path[-1], message)
+            ]
         places = [self.where(key) for key in keys]
         given = [place for place in places if place.startswith("--")]
         located = [place for place in places if place != self.file]

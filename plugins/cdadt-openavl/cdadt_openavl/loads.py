@@ -255,7 +255,9 @@ class OpenAVLLoads(AerodynamicLoads):
     def check_options(cls, options: Mapping[str, Any]) -> None:
         """Refuse panel counts and Mach samples the lattice cannot honour, before any solve."""
         try:
-            lattice.check_density(options["chordwise_panels"], options["spanwise_panels"])
+            lattice.check_density(
+                options["chordwise_panels"], options["spanwise_panels"], ("chordwise_panels", "spanwise_panels")
+            )
         except LatticeError as exc:
             raise LoadsError(f"{cls.model_name}: {exc}") from None
         _check_mach_samples(cls.model_name, options["mach_samples"])

@@ -115,7 +115,7 @@ class SweepPlan:
         origins = origins if origins is not None else Origins(source)
         case = replace(plan.case(), origins=origins)
         # An unknown model is the sweep's refusal, not every point's failure.
-        resolve_model(case.model, origins.where("model.name"))
+        resolve_model(case.model, origins)
         check_units(case)
         _check_band_units(settings.bands, origins)
         plan = replace(plan, points=tuple(design_points(plan.settings)))

@@ -25,6 +25,7 @@ from cdadt.adapter.solve.linesearch import BacktrackOnAnalysisError
 from cdadt.adapter.solve.result import StageReport, StudyResult, envelope_warnings
 from cdadt.adapter.solve.stages import Stage, set_stage
 from cdadt.cases import Case, CaseError, ModelChoice, load_case
+from cdadt.cases.origins import Origins
 from cdadt.cases.validation import check_case_units
 from cdadt.models import AerodynamicLoads, LoadsError
 from cdadt.plugins import PluginError, compose_installed
@@ -51,16 +52,16 @@ study's problem leaves them out of what a recorder attached to it stores.
 """
 
 
-def resolve_model(choice: ModelChoice, source: str = "<case>") -> type[AerodynamicLoads]:
+def resolve_model(choice: ModelChoice, source: str | Origins = "<case>") -> type[AerodynamicLoads]:
     """Return the installed model ``choice`` names, configured with its options (a composite for a buildup).
 
     Parameters
     ----------
     choice : ModelChoice
         The case's model.
-    source : str
-        Where the model was named, for messages: the case file and line, or ``--model NAME``
-        (:meth:`~cdadt.cases.Case.where`).
+    source : str or Origins
+        Where the model and its options came from, for messages: the case file, or the case's
+        :attr:`~cdadt.cases.Case.origins` (its lines, ``--model`` and ``--set``).
 
     Raises
     ------
@@ -68,12 +69,14 @@ def resolve_model(choice: ModelChoice, source: str = "<case>") -> type[Aerodynam
         Naming ``model.name`` when no such model is installed (listing those that are), or
         the option the model refuses.
     """
+    origins = source if isinstance(source, Origins) else Origins(source)
     try:
         return compose_installed(choice.parts)
     except PluginError as exc:
-        raise CaseError(f"{source}: {'model' if choice.add else 'model.name'}: {exc}") from None
+        key = "model" if choice.add else "model.name"
+        raise CaseError(f"{origins.where(key)}: {key}: {exc}") from None
     except LoadsError as exc:
-        raise CaseError(f"{source}: model: {exc}") from None
+        raise CaseError(origins.blame(f"model: {exc}")) from None
 
 
 class OpenMDAOUnits:
@@ -155,7 +158,7 @@ class Study:
         comm: Any = None,
     ) -> None:
         self.case = load_case() if case is None else case
-        self.model = resolve_model(self.case.model, self.case.where("model.name")) if model is None else model
+        self.model = resolve_model(self.case.model, self.case.origins or self.case.source) if model is None else model
         check_units(self.case)
         self.starts = tuple(default_starts(self.model) if starts is None else starts)
         self.problem: om.Problem | None = None

@@ -181,15 +181,19 @@ def _check_count(name: str, value: Any) -> int:
     return int(value)
 
 
-def check_density(nchord: Any, nspan: Any) -> tuple[int, int]:
-    """Return the vortex counts as ints within optvl's limits and the cost cap, else raise."""
-    nchord = _check_count("nchord", nchord)
-    nspan = _check_count("nspan", nspan)
+def check_density(nchord: Any, nspan: Any, names: tuple[str, str] = ("nchord", "nspan")) -> tuple[int, int]:
+    """Return the vortex counts as ints within optvl's limits and the cost cap, else raise.
+
+    ``names`` are what the messages call the two counts (a model's option names, say).
+    """
+    chord_name, span_name = names
+    nchord = _check_count(chord_name, nchord)
+    nspan = _check_count(span_name, nspan)
     if nspan > OPTVL_NSMAX:
-        raise LatticeInputError(f"nspan = {nspan} exceeds optvl's strip limit {OPTVL_NSMAX}")
+        raise LatticeInputError(f"{span_name} = {nspan} exceeds optvl's strip limit {OPTVL_NSMAX}")
     if nchord * nspan > MAX_VORTICES:
         raise LatticeInputError(
-            f"nchord * nspan = {nchord * nspan} exceeds the cap of {MAX_VORTICES} vortices "
+            f"{chord_name} * {span_name} = {nchord * nspan} exceeds the cap of {MAX_VORTICES} vortices "
             f"(optvl's hard limit is {OPTVL_NVMAX}; cost grows as N^3)"
         )
     return nchord, nspan
