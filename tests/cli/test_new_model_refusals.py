@@ -15,6 +15,6 @@ import pytest
 )
 def test_a_target_that_is_not_a_directory_is_named(cdadt, tmp_path, target, message):
     (tmp_path / "a-file").write_text("mine")
-    completed = cdadt("new-model", "my_polar", target)
+    completed = cdadt("new-model", "scaffold_refusal_test_polar", target)  # a name no user installs
     assert completed.status == 1 and f"cdadt: error: {message}" in completed.err
     assert "Errno" not in completed.err and (tmp_path / "a-file").read_text() == "mine"
