@@ -12,6 +12,9 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from cdadt.cases.errors import CaseError
+from cdadt.cases.settings import parse_setting
+
 __all__ = ["Origins", "line_of"]
 
 _LEADING_KEY = re.compile(r"^([^\s:']+)")
@@ -92,8 +95,11 @@ class Origins:
         if model is not None:
             given.append((("model",), f"--model {model}"))
         for setting in settings:
-            key = setting.partition("=")[0].strip()
-            given.append((tuple(key.split(".")), f"--set {setting!r}"))
+            try:
+                path = tuple(parse_setting(setting)[0])
+            except CaseError:  # refused when it is applied, with its own message
+                path = tuple(setting.partition("=")[0].strip().split("."))
+            given.append((path, f"--set {setting!r}"))
         return cls(file, tuple(given))
 
     def where(self, key: str) -> str:

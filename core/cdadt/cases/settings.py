@@ -32,15 +32,42 @@ def parse_setting(setting: str) -> tuple[list[str], Any]:
     (['mission', 'range_nmi'], 2500)
     >>> parse_setting("overrides.ac|geom|wing|AR=10.5")
     (['overrides', 'ac|geom|wing|AR'], 10.5)
+    >>> parse_setting('optimize.design."ac|geom|wing|AR"={lower = 8, upper = 12}')
+    (['optimize', 'design', 'ac|geom|wing|AR'], {'lower': 8, 'upper': 12})
     """
     key, separator, text = setting.partition("=")
     key = key.strip()
     if not separator or not key:
         raise CaseError(f"--set expects KEY=VALUE, got {setting!r}")
-    path = key.split(".")
+    path = _key_path(key)
     if any(not part for part in path):
         raise CaseError(f"--set key {key!r} has an empty part")
     return path, _value(text.strip())
+
+
+def _key_path(key: str) -> list[str]:
+    """Split a dotted key; a part may be quoted as in TOML (``optimize.design."ac|geom|wing|AR"``)."""
+    parts, current, quote, quoted = [], "", "", False
+    for character in key:
+        if quote:
+            if character == quote:
+                quote = ""
+            else:
+                current += character
+        elif character in "\"'":
+            if current.strip():
+                raise CaseError(f"--set key {key!r}: a quote inside the part {current.strip()!r}")
+            quote, quoted, current = character, True, ""
+        elif character == ".":
+            parts.append(current if quoted else current.strip())
+            current, quoted = "", False
+        elif quoted and not character.isspace():
+            raise CaseError(f"--set key {key!r}: text after a quoted part (join parts with '.')")
+        else:
+            current += character
+    if quote:
+        raise CaseError(f"--set key {key!r} has an unclosed {quote}")
+    return [*parts, current if quoted else current.strip()]
 
 
 def apply_setting(table: MutableMapping[str, Any], setting: str) -> None:

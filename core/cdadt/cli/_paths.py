@@ -36,7 +36,21 @@ def output_file(option: str, path: str | os.PathLike[str]) -> Path:
         raise ValueError(f"{option} {text!r}: the directory {str(folder)!r} does not exist")
     if not os.access(folder, os.W_OK | os.X_OK) or (target.exists() and not os.access(target, os.W_OK)):
         raise ValueError(f"{option} {text!r} cannot be written (permission denied)")
+    if not target.exists():
+        _try_creating(option, text, target)
     return target
+
+
+def _try_creating(option: str, text: str, target: Path) -> None:
+    """Create and remove ``target``: permissions say nothing to root, nor about /proc or a read-only mount."""
+    try:
+        with open(target, "x"):
+            pass
+    except FileExistsError:
+        return  # created meanwhile by someone else: it exists, and is judged when written
+    except OSError as exc:
+        raise ValueError(f"{option} {text!r} cannot be written: {exc.strerror or exc}") from None
+    target.unlink()
 
 
 def plot_file(option: str, path: str | os.PathLike[str]) -> Path:

@@ -85,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
     from cdadt.models import FlightCondition, TrapezoidalPlanform
     from cdadt.plugins import get_model, installed_models
 
-    if args.plot:
+    if args.plot is not None:
         _check_plot_target(args.plot)
     defaults = _case_defaults()
     wing_numbers = _parse_wing(args.wing) if args.wing else defaults["wing"]
@@ -126,7 +126,7 @@ def run(args: argparse.Namespace) -> int:
     for name, result in results.items():
         if result["error"] is not None:
             print(f"cdadt: {name}: {result['error']}", file=sys.stderr)
-    if args.plot:
+    if args.plot is not None:
         _plot(args.plot, planform, mach, altitude, results)
         if not args.json:
             print(f"wrote {args.plot}")

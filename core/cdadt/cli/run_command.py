@@ -73,7 +73,7 @@ def _run(args: argparse.Namespace, stdout: TextIO) -> int:
 
     provenance = build_provenance(case, command=getattr(args, "command_line", None))
     plot_path = None
-    if args.plot:
+    if args.plot is not None:
         # Refuse an unwritable path, a device or an unknown format now, not after the whole mission.
         from cdadt.cli._paths import check_distinct, plot_file
 
