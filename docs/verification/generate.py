@@ -44,6 +44,7 @@ import multiprocessing
 import os
 import platform
 import sys
+import threading
 import time
 import warnings
 from collections.abc import Callable, Sequence
@@ -166,6 +167,17 @@ LONGEST_FIRST = ("parity", "conformance", "optimize", "gradients", "buildup_miss
 """The slowest sections, slowest first (the timings on the page): a parallel run starts them first."""
 
 
+def _exit_with_parent(parent: int) -> None:
+    """In a section's process: end it when the generator is gone (killed, its sections are orphans)."""
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True).start()
+
+
 def _expected_rank(name: str) -> int:
     return LONGEST_FIRST.index(name) if name in LONGEST_FIRST else len(LONGEST_FIRST)
 
@@ -212,7 +224,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             done(name, *run_section(name, args.output, args.quick))
     else:
         # Fresh interpreters (spawn): OpenMDAO and the engines are not forked half-initialized.
-        with ProcessPoolExecutor(args.jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+        with ProcessPoolExecutor(
+            args.jobs,
+            mp_context=multiprocessing.get_context("spawn"),
+            initializer=_exit_with_parent,
+            initargs=(os.getpid(),),
+        ) as pool:
             futures = {}
             # The longest first, so that the last to finish is a short one.
             for name in sorted(chosen, key=_expected_rank):

@@ -128,3 +128,40 @@ def test_no_jobs_is_refused(generate, capsys):
     with pytest.raises(SystemExit) as refused:
         generate.main(["--jobs", "0", "--output", "unused"])
     assert refused.value.code == 2 and "--jobs must be at least 1, got 0" in capsys.readouterr().err
+
+
+def children_of(pid: int) -> set[int]:
+    """The processes whose parent is ``pid`` (Linux /proc)."""
+    found = set()
+    for entry in Path("/proc").iterdir():
+        try:
+            if entry.name.isdigit() and int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1]) == pid:
+                found.add(int(entry.name))
+        except (OSError, IndexError, ValueError):
+            continue
+    return found
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads processes from Linux's /proc")
+def test_the_sections_processes_end_when_the_generator_is_killed(tmp_path):
+    import signal
+    import time
+
+    process = subprocess.Popen(
+        [sys.executable, str(SCRIPT), "--quick", "--jobs", "2", "--output", str(tmp_path)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=dict(os.environ, MPLBACKEND="Agg"),
+    )
+    assert "section" in process.stderr.readline()  # the pool is up
+    deadline = time.monotonic() + 120
+    while len(workers := children_of(process.pid)) < 2 and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert workers, "no section process started"
+    process.send_signal(signal.SIGKILL)
+    process.wait(30)
+    deadline = time.monotonic() + 30
+    while (alive := {pid for pid in workers if Path(f"/proc/{pid}").exists()}) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not alive, f"section processes {sorted(alive)} outlived the generator"
