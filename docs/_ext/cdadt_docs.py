@@ -119,6 +119,8 @@ SWEEP = {
     "``tofl_m`` or ``span_m``.",
     "record": "The OpenMDAO record written (``--record``); its run segments go to ``RECORD.parts/``.",
     "limits": "``[sweep.limits]``: ``tofl_m`` and ``span_m``, the largest feasible balanced field length and span.",
+    "warm_start": "Start each point from the converged state of the nearest point its rank has flown (cold if "
+    "that fails); ``false`` (or ``--cold``) flies every point from the cold start.",
 }
 
 SWEEP_BAND = {

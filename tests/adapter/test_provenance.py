@@ -26,7 +26,7 @@ SWEEP = {"vary": {AR: {"lower": 8.0, "upper": 10.0, "n": 3}}}
 def fake_missions(monkeypatch):
     calls = []
 
-    def evaluate(plan, point, inputs, comm=None):
+    def evaluate(plan, point, inputs, comm=None, warm=None):
         calls.append(point)
         values = dict.fromkeys(RESULTS, 1000.0 * inputs[AR])
         return PointResult(point, dict(inputs), values, True, 0.01)

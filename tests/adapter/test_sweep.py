@@ -57,7 +57,7 @@ def fake_point(plan, point, inputs, comm=None) -> PointResult:
 def fake_missions(monkeypatch):
     calls = []
 
-    def evaluate(plan, point, inputs, comm=None):
+    def evaluate(plan, point, inputs, comm=None, warm=None):
         calls.append(point)
         return fake_point(plan, point, inputs)
 
@@ -247,7 +247,7 @@ def test_interrupted_sweep_keeps_finished_points_and_resume_flies_only_the_rest(
 def run_sweep_with(monkeypatch, record, *, interrupt_at, calls=None, resume=False):
     calls = [] if calls is None else calls
 
-    def evaluate(plan, point, inputs, comm=None):
+    def evaluate(plan, point, inputs, comm=None, warm=None):
         if point == interrupt_at:
             raise KeyboardInterrupt
         calls.append(point)

@@ -2,7 +2,8 @@
 
 One small design over S_ref x AR, from a case file's ``[sweep]`` section (an explicit list of
 three wings, 3 nodes per phase; the 60 m² wing cannot climb: its throttle sits at the 1.05 bound),
-is flown serially once; the 2-rank run and the killed-then-resumed run must give the same numbers.
+is flown serially once; the 2-rank run and the killed-then-resumed run must give the same numbers
+(to the Newton tolerance: a point warm-starts from a neighbour on its rank, which the split decides).
 """
 
 from __future__ import annotations
@@ -20,6 +21,8 @@ from pathlib import Path
 
 import openmdao.api as om
 import pytest
+
+from cdadt.schema import RESULT_KEYS as MISSION_RESULTS
 
 pytestmark = pytest.mark.slow
 
@@ -55,8 +58,25 @@ def cdadt(*args, cwd, launcher=(), timeout=600):
 
 
 def numbers(document):
-    """The results without the wall times, which differ from run to run."""
-    return [{k: v for k, v in row.items() if k != "wall_time_s"} for row in document["results"]]
+    """The results without the wall times, which differ from run to run, and the starts, which differ by rank."""
+    return [{k: v for k, v in row.items() if k not in ("wall_time_s", "start")} for row in document["results"]]
+
+
+def assert_same_numbers(document, reference):
+    """The same results to the Newton tolerance (1e-8 relative); everything else identical.
+
+    A point warm-starts from the nearest point its rank flew before it, so another split over
+    ranks, or a resume, may start it elsewhere: its mission's numbers then differ in the digits
+    the solver's tolerance leaves free, and bit-for-bit equality is not to be had.
+    """
+    got, expected = numbers(document), numbers(reference)
+    assert [list(row) for row in got] == [list(row) for row in expected]
+    for row, want in zip(got, expected, strict=True):
+        for key, value in row.items():
+            if key in MISSION_RESULTS and value is not None and want[key] is not None:
+                assert value == pytest.approx(want[key], rel=1e-8, abs=0.0), (row["point"], key)
+            else:
+                assert value == want[key], (row["point"], key)
 
 
 @pytest.fixture(scope="module")
@@ -78,6 +98,9 @@ def test_serial_sweep_records_every_point_and_goes_on_past_a_failure(serial):
     assert failed["diagnosis"] == "bound" and "climb.steadyflt.throttle at its upper bound" in failed["message"]
     assert "point 0 failed: the mission did not converge" in completed.stderr
     assert [row["converged"] for row in flown] == [True, True]
+    # Point 0 failed, so point 1 has no converged neighbour; point 2 starts from point 1.
+    assert [row["start"] for row in document["results"]] == ["cold", "cold", "from point 1"]
+    assert "point 2 (" in completed.stderr and "converged (from point 1) in" in completed.stderr
     # A bigger wing: a shorter field length; and a bigger span.
     assert flown[1]["tofl_m"] < flown[0]["tofl_m"] and flown[1]["span_m"] > flown[0]["span_m"]
     assert "[2/3] point 1" in completed.stderr and "left" in completed.stderr
@@ -99,7 +122,9 @@ def test_two_ranks_give_the_serial_numbers(serial, tmp_path):
     assert len(completed.stdout.splitlines()) == 1  # one JSON object, from rank 0 only
     document = json.loads(completed.stdout)
     assert document["ranks"] == 2 and document["complete"] is True
-    assert numbers(document) == numbers(serial[2])
+    assert_same_numbers(document, serial[2])
+    # Rank 0 flies points 0 and 2, rank 1 point 1: no rank has a converged neighbour to start from.
+    assert [row["start"] for row in document["results"]] == ["cold", "cold", "cold"]
     assert "rank 1: [1/1] point 1" in completed.stderr
     assert sorted(p.name for p in (tmp_path / "mpi.db.parts").iterdir()) == [
         "plan.json",
@@ -138,4 +163,4 @@ def test_killed_sweep_keeps_finished_points_and_resume_completes_it_identically(
     document = json.loads(resumed.stdout)
     assert f"3 points, {finished} already recorded, {3 - finished} to fly" in resumed.stderr
     assert document["computed"] == 3 - finished and document["complete"] is True
-    assert numbers(document) == numbers(serial[2])
+    assert_same_numbers(document, serial[2])

@@ -25,7 +25,7 @@ TWO = f"{AR}=9:10:2"
 def fake_missions(monkeypatch):
     """Points whose numbers are a smooth function of the inputs, flown without a mission."""
 
-    def fly(plan, point, inputs, comm=None):
+    def fly(plan, point, inputs, comm=None, warm=None):
         values = dict.fromkeys(RESULTS, math.nan)
         values.update(mtow_kg=7e4, oew_kg=4e4, block_fuel_kg=2e4 - 300 * inputs.get(AR, 9.45))
         values.update(total_fuel_kg=2.3e4, tofl_m=1500.0, span_m=34.0)

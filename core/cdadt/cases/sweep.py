@@ -9,6 +9,7 @@ the number of levels ``n``, or as an explicit ``values`` list::
     seed = 0                         # lhs: random seed (default: none, the points are recorded)
     result = "block_fuel_kg"         # what --plot shows
     record = "sweep.db"              # the OpenMDAO record (default: sweep.db)
+    warm_start = true                # start each point from its nearest flown neighbour (--cold: false)
 
     [sweep.vary]
     "ac|geom|wing|S_ref" = { lower = 110.0, upper = 140.0, n = 4, units = "m**2" }
@@ -108,6 +109,7 @@ class SweepSettings:
     result: str = "block_fuel_kg"
     record: str = "sweep.db"
     limits: SweepLimits = field(default_factory=SweepLimits)
+    warm_start: bool = True
 
     def validated(self) -> SweepSettings:
         """Return ``self`` after checking the bands fit the design.
@@ -163,7 +165,7 @@ def parse_sweep(table: Any) -> SweepSettings:
         Naming the dotted key (``sweep.vary.ac|geom|wing|AR.n``) and what is allowed.
     """
     table = require_table("sweep", table)
-    check_keys("sweep", table, ("design", "samples", "seed", "result", "record", "vary", "limits"))
+    check_keys("sweep", table, ("design", "samples", "seed", "result", "record", "warm_start", "vary", "limits"))
     design = table.get("design", SweepSettings.design)
     if design not in DESIGNS:
         raise CaseError(f"sweep.design must be one of {', '.join(DESIGNS)}, got {design!r}")
@@ -173,6 +175,9 @@ def parse_sweep(table: Any) -> SweepSettings:
     record = table.get("record", SweepSettings.record)
     if not isinstance(record, str) or not record.strip():
         raise CaseError(f"sweep.record must be a file name, got {record!r}")
+    warm_start = table.get("warm_start", SweepSettings.warm_start)
+    if not isinstance(warm_start, bool):
+        raise CaseError(f"sweep.warm_start must be true or false, got {warm_start!r}")
     vary = require_table("sweep.vary", table.get("vary", {}))
     bands = tuple(_band(name, entry) for name, entry in vary.items())
     limits_table = require_table("sweep.limits", table.get("limits", {}))
@@ -186,6 +191,7 @@ def parse_sweep(table: Any) -> SweepSettings:
         result=result,
         record=record,
         limits=limits,
+        warm_start=warm_start,
     )
 
 

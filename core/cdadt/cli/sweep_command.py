@@ -64,6 +64,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         help="with --resume: go on although the record was flown with other versions, case or model "
         "(the record then holds both provenances)",
     )
+    parser.add_argument(
+        "--cold",
+        action="store_true",
+        help="fly every point from the cold start (default: from the converged state of the nearest point "
+        "its rank has flown; the case's [sweep] warm_start = false does the same)",
+    )
     parser.add_argument("--csv", metavar="FILE", help="also write every point as a row of FILE")
     parser.add_argument("--plot", metavar="FILE", help="draw the result over the first two swept inputs to FILE")
     parser.add_argument("--result", metavar="NAME", help="what --plot shows (default: the case's, block_fuel_kg)")
@@ -143,7 +149,9 @@ def run(args: argparse.Namespace) -> int:
             )
         try:
             command = getattr(args, "command_line", None)
-            outcome = run_sweep(record, plan, comm=comm, progress=say, command=command, force=args.force)
+            outcome = run_sweep(
+                record, plan, comm=comm, progress=say, command=command, force=args.force, warm_start=not args.cold
+            )
             if outcome is not None:
                 _outputs(args, outcome, csv_path, plot_path)
         except BaseException as exc:

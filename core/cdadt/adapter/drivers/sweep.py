@@ -3,8 +3,13 @@
 A sweep is a *plan* (the case, the :class:`~cdadt.cases.sweep.SweepSettings` and the design's
 points, expanded once by OpenMDAO's ``FullFactorialGenerator``, ``LatinHypercubeGenerator`` or
 ``ListGenerator``) and a *record*. Each point is a whole :class:`~cdadt.adapter.solve.study.Study` (its
-own problem and workspace, from the same starting guesses, so a point's numbers do not depend on
-which points ran before it or on which rank).
+own problem and workspace). By default a point is warm-started: its mission is solved once from
+the converged state of the nearest point its rank has already flown in this run, and flown by
+the cold start's strategies when that fails (:mod:`~cdadt.adapter.drivers.sweep_warm`). The
+first point of each rank, and every point with ``warm_start = false`` (``--cold``), flies the
+cold start. Warm and cold numbers agree to the Newton tolerance (below 1e-8 relative), so a
+point's numbers depend on which points ran before it on its rank only in digits the solver
+leaves free; each point records where it started (``start``: ``cold``, ``from point N``).
 
 The plan is :mod:`~cdadt.adapter.drivers.sweep_plan`, the record
 :mod:`~cdadt.adapter.drivers.sweep_record`. For ``--record sweep.db`` the run writes
@@ -24,9 +29,9 @@ the difference, unless forced.
 
 Each recorded case holds the design variables (``point``, the index in the design, and every
 swept input in its band's units), the summary quantities of ``cdadt run``, the span, the
-``converged`` flag, the ``message`` (why a point failed) and its ``diagnosis`` (what kind of
-failure). OpenMDAO 3.41's ``DOEDriver`` records every case with ``success = 1`` whatever
-happened, so these outputs are the record of a failure.
+``converged`` flag, the ``message`` (why a point failed), its ``diagnosis`` (what kind of
+failure) and its ``start``. OpenMDAO 3.41's ``DOEDriver`` records every case with ``success = 1``
+whatever happened, so these outputs are the record of a failure.
 
 Under MPI every rank runs its own ``DOEDriver`` on ``MPI.COMM_SELF`` over its round-robin share
 of the pending points (``DOEDriver``'s own split), rather than ``run_parallel`` on the world: with
@@ -58,9 +63,12 @@ from cdadt.adapter.drivers.sweep_record import (
     segment_order,
     write_record,
 )
-from cdadt.adapter.solve.study import Study, resolve_model
-from cdadt.cases import CaseError
+from cdadt.adapter.drivers.sweep_warm import COLD, Neighbour, WarmStarts, fallback_label, start_label
+from cdadt.adapter.solve.continuation import FromSolution, capture_state, default_starts
+from cdadt.adapter.solve.study import Study, StudyResult, resolve_model
+from cdadt.cases import Case, CaseError
 from cdadt.cases.sweep import RESULTS
+from cdadt.models import AerodynamicLoads
 
 __all__ = [
     "POINT",
@@ -80,18 +88,30 @@ __all__ = [
 Progress = Callable[[str], None]
 
 
-def fly_point(plan: SweepPlan, point: int, inputs: Mapping[str, float], comm: Any = None) -> PointResult:
+def fly_point(
+    plan: SweepPlan,
+    point: int,
+    inputs: Mapping[str, float],
+    comm: Any = None,
+    warm: WarmStarts | None = None,
+) -> PointResult:
     """Fly the case of one point of ``plan``; never raise for a point that cannot be flown.
 
     A mission that does not converge, a loads model refusing the planform or any other error
     inside the point is a failed point with its message, so that the sweep goes on.
+
+    With ``warm``, the point starts from the converged state of the nearest point ``warm`` holds
+    (:mod:`~cdadt.adapter.drivers.sweep_warm`); when that solve does not converge, the cold
+    start's strategies follow in the same study, and when it raises, a cold study flies the
+    point. A converged point's state is added to ``warm``. The result's ``start`` says which.
     """
     start = time.perf_counter()
     values = dict.fromkeys(RESULTS, math.nan)
     try:
         case = plan.point_case(inputs)
         values["span_m"] = wing_span(case)
-        result = Study(case, comm=comm).run()
+        model = resolve_model(case.model, case.where("model.name"))
+        study, result, begun = _fly(case, model, comm, None if warm is None else warm.nearest(inputs))
     except Exception as exc:
         # Any error of one point (a model refusing a planform, a NaN in the mission) is that
         # point's failure, never the sweep's.
@@ -99,11 +119,36 @@ def fly_point(plan: SweepPlan, point: int, inputs: Mapping[str, float], comm: An
         return PointResult(point, dict(inputs), values, False, time.perf_counter() - start, message, "error")
     if result.converged:
         values.update({key: getattr(result, key) for key in RESULTS if key != "span_m"})
+        if warm is not None:
+            warm.add(point, inputs, capture_state(study.problem))
     # A study that diagnoses its failures says what kind each is.
     diagnosis = getattr(result, "diagnosis", None)
     kind = "" if result.converged else str(getattr(diagnosis, "kind", "") or "")
     elapsed = time.perf_counter() - start
-    return PointResult(point, dict(inputs), values, result.converged, elapsed, result.message or "", kind)
+    return PointResult(point, dict(inputs), values, result.converged, elapsed, result.message or "", kind, begun)
+
+
+def _fly(
+    case: Case, model: type[AerodynamicLoads], comm: Any, neighbour: Neighbour | None
+) -> tuple[Study, StudyResult, str]:
+    """Fly one point's case, from ``neighbour``'s state if given; return the study, its result and its start.
+
+    The warm study tries its start from ``neighbour`` first and the cold strategies after it; if
+    it raises, a cold study flies the point from scratch.
+    """
+    if neighbour is None:
+        study = Study(case, model=model, comm=comm)
+        return study, study.run(), COLD
+    warm_start = FromSolution(neighbour.state, start_label(neighbour.point))
+    study = Study(case, model=model, comm=comm, starts=(warm_start, *default_starts(model)))
+    try:
+        result = study.run()
+    except Exception as exc:
+        cold = Study(case, model=model, comm=comm)
+        return cold, cold.run(), fallback_label(neighbour.point, f"raised {type(exc).__name__}")
+    if result.start == warm_start.name:
+        return study, result, warm_start.name
+    return study, result, fallback_label(neighbour.point, "did not converge")
 
 
 def run_sweep(
@@ -114,6 +159,7 @@ def run_sweep(
     progress: Progress | None = None,
     command: Sequence[str] | None = None,
     force: bool = False,
+    warm_start: bool = True,
 ) -> SweepOutcome | None:
     """Fly the points of a sweep not yet in its record; return the outcome on rank 0 (``None`` elsewhere).
 
@@ -132,6 +178,9 @@ def run_sweep(
     force : bool
         Resume even when the record's provenance differs from this run's in what changes numbers;
         the record then holds both.
+    warm_start : bool
+        Start each point from its rank's nearest converged point (when the plan's
+        ``warm_start`` allows it too); ``False`` flies every point from the cold start.
 
     Raises
     ------
@@ -163,9 +212,10 @@ def run_sweep(
     bands = plan.settings.bands
     self_comm = None if comm is None else comm_self()
     clock = _Clock(len(mine), rank if size > 1 else None, say)
+    warm = WarmStarts(bands) if warm_start and plan.settings.warm_start else None
 
     def evaluate(point: int, inputs: Mapping[str, float]) -> PointResult:
-        clock.last = fly_point(plan, point, inputs, comm=self_comm)
+        clock.last = fly_point(plan, point, inputs, comm=self_comm, warm=warm)
         return clock.last
 
     if mine:
@@ -247,6 +297,7 @@ class _Clock:
         left = elapsed / self._done * (self._total - self._done)
         inputs = ", ".join(f"{name.rsplit('|', 1)[-1]}={value:.6g}" for name, value in result.inputs.items())
         status = "converged" if result.converged else "FAILED"
+        status += "" if result.start == COLD else f" ({result.start})"
         who = "" if self._rank is None else f"rank {self._rank}: "
         line = (
             f"{who}[{self._done}/{self._total}] point {result.point} ({inputs}) {status} in {result.wall_time_s:.1f} s"

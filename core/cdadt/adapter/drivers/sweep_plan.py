@@ -20,6 +20,7 @@ import numpy as np
 import openmdao.api as om
 from openmdao.utils.units import convert_units
 
+from cdadt.adapter.drivers.sweep_warm import COLD
 from cdadt.adapter.solve.study import OpenMDAOUnits, check_units, resolve_model
 from cdadt.cases import Case, CaseError, parse_case
 from cdadt.cases.origins import Origins
@@ -53,6 +54,11 @@ class PointResult:
         The kind of failure, where the study diagnoses it (e.g. ``bound``: the aircraft cannot
         fly the mission; ``nan``: an iterate left the physical domain), ``error`` for an error
         raised inside the point; empty otherwise.
+    start : str
+        Where the point's mission started: ``cold`` (the cold start's strategies),
+        ``from point N`` (the converged state of point N, flown before it on its rank), or
+        ``cold (from point N did not converge)`` when that start failed and the cold path flew
+        the point (:mod:`~cdadt.adapter.drivers.sweep_warm`).
     """
 
     point: int
@@ -62,6 +68,7 @@ class PointResult:
     wall_time_s: float
     message: str = ""
     diagnosis: str = ""
+    start: str = COLD
 
     def feasible(self, limits: SweepLimits) -> bool:
         """Return whether the point converged within the field-length and span limits."""
@@ -86,6 +93,7 @@ class PointResult:
             "wall_time_s": self.wall_time_s,
             "message": self.message,
             "diagnosis": self.diagnosis,
+            "start": self.start,
         }
 
 

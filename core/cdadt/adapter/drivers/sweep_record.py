@@ -2,9 +2,10 @@
 
 Each recorded case holds the design variables (``point``, the index in the design, and every
 swept input in its band's units), the summary quantities of ``cdadt run``, the span, the
-``converged`` flag, the ``message`` (why a point failed) and its ``diagnosis`` (what kind of
-failure). OpenMDAO 3.41's ``DOEDriver`` records every case with ``success = 1`` whatever
-happened, so these outputs are the record of a failure. A run segment writes one database per
+``converged`` flag, the ``message`` (why a point failed), its ``diagnosis`` (what kind of
+failure) and its ``start`` (where its mission started: ``cold`` or ``from point N``). OpenMDAO
+3.41's ``DOEDriver`` records every case with ``success = 1`` whatever happened, so these outputs
+are the record of a failure. A run segment writes one database per
 MPI rank, committed point by point; :func:`write_record` merges them, in design order, into the
 one database ``om.CaseReader`` opens.
 """
@@ -23,6 +24,7 @@ from openmdao.drivers.doe_generators import DOEGenerator
 
 from cdadt.adapter.drivers.provenance_record import record_provenance
 from cdadt.adapter.drivers.sweep_plan import PointResult, SweepPlan
+from cdadt.adapter.drivers.sweep_warm import COLD
 from cdadt.cases import CaseError
 from cdadt.cases.sweep import RESULTS, SweepBand
 from cdadt.schema import RESULTS as SCHEMA_RESULTS
@@ -86,6 +88,7 @@ class SweepPointComp(om.ExplicitComponent):
         self.add_output("finished_point", -1.0)
         self.add_discrete_output("message", "")
         self.add_discrete_output("diagnosis", "")
+        self.add_discrete_output("start", COLD)
 
     def compute(self, inputs, outputs, discrete_inputs=None, discrete_outputs=None) -> None:
         """Evaluate the point; a failure is an output (``converged`` 0 and its ``message``), not an exception."""
@@ -99,6 +102,7 @@ class SweepPointComp(om.ExplicitComponent):
         outputs["wall_time_s"] = result.wall_time_s
         discrete_outputs["message"] = result.message
         discrete_outputs["diagnosis"] = result.diagnosis
+        discrete_outputs["start"] = result.start
         outputs["finished_point"] = float(point)
 
 
@@ -191,6 +195,7 @@ def read_points(paths: Sequence[Path], bands: Sequence[SweepBand]) -> dict[int, 
                     wall_time_s=float(outputs["wall_time_s"].item()),
                     message=str(outputs["message"]),
                     diagnosis=str(outputs["diagnosis"]),
+                    start=_recorded_start(outputs),
                 )
             except (KeyError, AttributeError, TypeError, ValueError) as exc:
                 raise CaseError(
@@ -198,6 +203,14 @@ def read_points(paths: Sequence[Path], bands: Sequence[SweepBand]) -> dict[int, 
                     f"another sweep or is damaged; move it out of {path.parent} to resume"
                 ) from None
     return found
+
+
+def _recorded_start(outputs: Any) -> str:
+    """Return a recorded point's start; a record written before points recorded it holds cold starts only."""
+    try:
+        return str(outputs["start"])
+    except KeyError:
+        return COLD
 
 
 def parts_directory(record: Path) -> Path:
