@@ -8,7 +8,6 @@ and the fallback when the warm solve does not converge, fly real 3-node missions
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 
 import openmdao.api as om
 import pytest
@@ -115,16 +114,16 @@ class _Result:
 class _StandInStudy:
     """A study that flies nothing: a warm start (one that names a neighbour) raises; a cold one converges."""
 
-    flown: list[str] = []
+    flown: list[tuple[str, object]] = []
 
     def __init__(self, case, *, model=None, comm=None, starts=None) -> None:
-        self.starts, self.problem = starts, None
+        self.starts, self.problem, self.workspace = starts, object(), object()
 
     def run(self) -> _Result:
         if self.starts is not None:
-            self.flown.append(self.starts[0].name)
+            self.flown.append((self.starts[0].name, self.starts[0].reuse))
             raise RuntimeError("Singular entry found")
-        self.flown.append(COLD)
+        self.flown.append((COLD, (self.problem, self.workspace)))
         return _Result("staged profile")
 
 
@@ -138,7 +137,10 @@ def test_a_warm_study_that_raises_is_flown_cold_from_scratch(monkeypatch):
     second = fly_point(plan, 1, plan.points[1], warm=warm)
     assert (first.converged, first.start) == (True, "cold")
     assert (second.converged, second.start) == (True, "cold (from point 0 raised RuntimeError)")
-    assert _StandInStudy.flown == ["cold", "from point 0", "cold"]
+    (first_start, first_problem), (warm_start, reused), (third_start, third_problem) = _StandInStudy.flown
+    assert (first_start, warm_start, third_start) == ("cold", "from point 0", "cold")
+    # The warm start re-solves the problem of the last point converged; after the fallback, that is the cold one's.
+    assert reused == first_problem and warm.problem == third_problem
 
 
 # --- real missions --------------------------------------------------------------------------
@@ -173,12 +175,9 @@ class _OneNewtonIteration(FromSolution):
     """The start from a neighbour with a single Newton iteration allowed: it cannot converge."""
 
     def fly(self, study, flight):
-        def new_problem():
-            problem, workspace = flight.new_problem()
-            problem.model.nonlinear_solver.options["maxiter"] = 1
-            return problem, workspace
-
-        return super().fly(study, replace(flight, new_problem=new_problem))
+        assert self.reuse is not None  # the problem of the point before, which converged
+        self.reuse[0].model.nonlinear_solver.options["maxiter"] = 1
+        return super().fly(study, flight)
 
 
 @pytest.mark.slow

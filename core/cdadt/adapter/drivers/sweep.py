@@ -63,7 +63,7 @@ from cdadt.adapter.drivers.sweep_record import (
     segment_order,
     write_record,
 )
-from cdadt.adapter.drivers.sweep_warm import COLD, Neighbour, WarmStarts, fallback_label, start_label
+from cdadt.adapter.drivers.sweep_warm import COLD, WarmStarts, fallback_label, start_label
 from cdadt.adapter.solve.continuation import FromSolution, capture_state, default_starts
 from cdadt.adapter.solve.study import Study, StudyResult, resolve_model
 from cdadt.cases import Case, CaseError
@@ -111,16 +111,21 @@ def fly_point(
         case = plan.point_case(inputs)
         values["span_m"] = wing_span(case)
         model = resolve_model(case.model, case.where("model.name"))
-        study, result, begun = _fly(case, model, comm, None if warm is None else warm.nearest(inputs))
+        study, result, begun = _fly(case, model, comm, warm, inputs)
     except Exception as exc:
         # Any error of one point (a model refusing a planform, a NaN in the mission) is that
         # point's failure, never the sweep's.
         message = f"{type(exc).__name__}: {exc}"
+        if warm is not None:
+            warm.problem = None  # whatever the error left on it is not the next point's start
         return PointResult(point, dict(inputs), values, False, time.perf_counter() - start, message, "error")
+    if warm is not None:
+        if result.converged:
+            warm.add(point, inputs, capture_state(study.problem), (study.problem, study.workspace))
+        else:
+            warm.problem = None
     if result.converged:
         values.update({key: getattr(result, key) for key in RESULTS if key != "span_m"})
-        if warm is not None:
-            warm.add(point, inputs, capture_state(study.problem))
     # A study that diagnoses its failures says what kind each is.
     diagnosis = getattr(result, "diagnosis", None)
     kind = "" if result.converged else str(getattr(diagnosis, "kind", "") or "")
@@ -129,17 +134,20 @@ def fly_point(
 
 
 def _fly(
-    case: Case, model: type[AerodynamicLoads], comm: Any, neighbour: Neighbour | None
+    case: Case, model: type[AerodynamicLoads], comm: Any, warm: WarmStarts | None, inputs: Mapping[str, float]
 ) -> tuple[Study, StudyResult, str]:
-    """Fly one point's case, from ``neighbour``'s state if given; return the study, its result and its start.
+    """Fly one point's case, from its nearest neighbour in ``warm`` if any; return the study, its result, its start.
 
-    The warm study tries its start from ``neighbour`` first and the cold strategies after it; if
-    it raises, a cold study flies the point from scratch.
+    The warm study tries its start from the neighbour first (on the problem of the last point
+    converged, when there is one) and the cold strategies after it; if it raises, a cold study
+    flies the point from scratch.
     """
+    neighbour = None if warm is None else warm.nearest(inputs)
     if neighbour is None:
         study = Study(case, model=model, comm=comm)
         return study, study.run(), COLD
-    warm_start = FromSolution(neighbour.state, start_label(neighbour.point))
+    assert warm is not None
+    warm_start = FromSolution(neighbour.state, start_label(neighbour.point), reuse=warm.problem)
     study = Study(case, model=model, comm=comm, starts=(warm_start, *default_starts(model)))
     try:
         result = study.run()

@@ -3,11 +3,12 @@
 Every rank keeps the converged state (:func:`~cdadt.adapter.solve.continuation.capture_state`)
 of each point it has flown in this run. The next point starts from the nearest of them
 (:class:`~cdadt.adapter.solve.continuation.FromSolution`: the point's mission solved once from
-that state) and falls back to the cold start's strategies when that solve does not converge or
-raises. "Nearest" is in the band-normalized metric: each swept input divided by its band's width
-(``upper - lower``, or the span of its ``values``), Euclidean; a tie (to 1e-12) goes to the point
-first in the plan. A point's start is therefore a function of the plan and of which points its
-rank has flown before it in this run, never of timing.
+that state, on the problem of the last point converged, which saves a setup and the engine
+surrogate's training) and falls back to the cold start's strategies, on fresh problems, when that
+solve does not converge or raises. "Nearest" is in the band-normalized metric: each swept input
+divided by its band's width (``upper - lower``, or the span of its ``values``), Euclidean; a tie
+(to 1e-12) goes to the point first in the plan. A point's start is therefore a function of the
+plan and of which points its rank has flown before it in this run, never of timing.
 
 Warm and cold results agree to the Newton tolerance, not bit for bit: a resume, or another
 split over MPI ranks, may start a point from another neighbour (or cold), and its numbers then
@@ -21,6 +22,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import openmdao.api as om
 
 from cdadt.adapter.solve.continuation import MissionState
 from cdadt.cases.sweep import SweepBand
@@ -82,6 +84,8 @@ class WarmStarts:
         self._names = tuple(band.name for band in bands)
         self._widths = np.array(band_widths(bands))
         self._flown: dict[int, tuple[np.ndarray, MissionState]] = {}
+        self.problem: tuple[om.Problem, object] | None = None
+        """The problem (and its workspace) of the last point converged, which the next warm start re-solves."""
 
     def __len__(self) -> int:
         return len(self._flown)
@@ -102,6 +106,13 @@ class WarmStarts:
         point = min(self._flown, key=distance)
         return Neighbour(point, self._flown[point][1])
 
-    def add(self, point: int, inputs: Mapping[str, float], state: MissionState) -> None:
-        """Keep the converged ``state`` of ``point`` (flown at ``inputs``) for the points after it."""
+    def add(
+        self,
+        point: int,
+        inputs: Mapping[str, float],
+        state: MissionState,
+        problem: tuple[om.Problem, object] | None = None,
+    ) -> None:
+        """Keep the converged ``state`` of ``point`` (flown at ``inputs``), and its problem, for the points after it."""
         self._flown[point] = (self._scaled(inputs), state)
+        self.problem = problem

@@ -252,15 +252,30 @@ class FromSolution(StartStrategy):
         state's before the solve.
     name : str, optional
         What the result records when it converges.
+    reuse : tuple of (openmdao.api.Problem, object), optional
+        A set-up problem of the same mission and model, with its workspace (the problem an
+        earlier study of such a case flew, such as the sweep point flown before), solved in place
+        instead of a fresh one: it saves the problem's setup and the one-time work of its first
+        evaluation (OpenConcept's engine surrogate trains on a problem's first run). The state
+        overwrites every output and the stage and aircraft inputs are set, so nothing of the
+        earlier solve remains but what no output holds (solver and component caches). The study's
+        ``configure`` is not applied to it again: give a problem of a study configured alike.
     """
 
-    def __init__(self, state: MissionState, name: str = "from a converged solution") -> None:
+    def __init__(
+        self,
+        state: MissionState,
+        name: str = "from a converged solution",
+        *,
+        reuse: tuple[om.Problem, object] | None = None,
+    ) -> None:
         self.state = state
         self.name = name
+        self.reuse = reuse
 
     def fly(self, study: StudyLike, flight: Flight) -> Attempt:
         """Set the state and the case's aircraft, then solve the case's mission."""
-        problem, workspace = flight.new_problem()
+        problem, workspace = flight.new_problem() if self.reuse is None else self.reuse
         final = convergence_stages(study.case.mission)[-1]
         report = fly_from_state(
             study, problem, self.state, final, f"{flight.label}{self.name}", aircraft=study.case.aircraft_inputs()
