@@ -102,3 +102,9 @@ def test_a_case_started_from_a_neighbours_solution_converges_in_one_solve_to_the
     assert warm.converged and warm.start == "from the neighbour" and len(warm.stages) == 1
     for key in cold.RESULT_KEYS:
         assert getattr(warm, key) == pytest.approx(getattr(cold, key), rel=1e-6), key
+    # The same start on the neighbour's own problem, solved in place: no new problem is set up.
+    in_place = Study(case, starts=[FromSolution(state, "in place", reuse=(neighbour.problem, neighbour.workspace))])
+    reused = in_place.run()
+    assert reused.converged and reused.start == "in place" and in_place.problem is neighbour.problem
+    for key in cold.RESULT_KEYS:
+        assert getattr(reused, key) == pytest.approx(getattr(cold, key), rel=1e-8), key
