@@ -13,8 +13,9 @@ consolidation included).
 
 Printed: the wall and CPU times (CPU of the child processes, every rank included), the speedup
 (target >= 1.7 on 2 ranks), the per-point cost (wall time times ranks over points) and its ratio
-to the single mission, the start-up and record overhead, and whether the two records hold
-identical numbers. Needs ``cdadt[mpi]`` for the parallel run.
+to the single mission, the start-up and record overhead, and whether the two records agree
+(everything but the mission's numbers identical; those to the Newton tolerance, since each run
+warm-starts a point from a neighbour on its rank). Needs ``cdadt[mpi]`` for the parallel run.
 On a shared machine read the load averages printed before and after: other jobs on the two
 cores take directly from the speedup.
 """
@@ -36,6 +37,7 @@ import time
 from pathlib import Path
 
 os.environ["OPENMDAO_REPORTS"] = "0"
+MISSION_RESULTS = ("mtow_kg", "oew_kg", "block_fuel_kg", "total_fuel_kg", "tofl_m")
 
 
 def one_mission(num_nodes: int) -> tuple[float, float]:
@@ -106,8 +108,21 @@ def main() -> None:
     serial_wall, serial_cpu, serial = sweep(args.levels, args.num_nodes, 1)
     parallel_wall, parallel_cpu, parallel = sweep(args.levels, args.num_nodes, args.ranks)
 
-    def numbers(document):
-        return [{k: v for k, v in row.items() if k != "wall_time_s"} for row in document["results"]]
+    def others(document):
+        """Every field but the wall times, the starts and the mission's numbers."""
+        skipped = ("wall_time_s", "start", *MISSION_RESULTS)
+        return [{k: v for k, v in row.items() if k not in skipped} for row in document["results"]]
+
+    def largest_difference(first, second):
+        """The largest relative difference of the mission's numbers (NaN-free rows), inf if one failed alone."""
+        worst = 0.0
+        for row, other in zip(first["results"], second["results"], strict=True):
+            for key in MISSION_RESULTS:
+                if (row[key] is None) != (other[key] is None):
+                    return float("inf")
+                if row[key] is not None:
+                    worst = max(worst, abs(row[key] - other[key]) / abs(other[key]))
+        return worst
 
     for label, wall, cpu, ranks, document in (
         ("1 rank ", serial_wall, serial_cpu, 1, serial),
@@ -129,7 +144,12 @@ def main() -> None:
         f"CPU cost of going parallel: {parallel_cpu / serial_cpu:.2f} x the serial run's CPU time "
         f"(what {args.ranks} ranks would cost on idle cores; the wall-time speedup above also depends on the load)"
     )
-    print(f"records identical (every number but wall times): {numbers(serial) == numbers(parallel)}")
+    # A point warm-starts from a neighbour on its rank, which the split decides: the mission's numbers
+    # then agree with the serial run's to the Newton tolerance, not bit for bit.
+    print(
+        f"records agree: inputs, span and flags identical {others(serial) == others(parallel)}; mission results "
+        f"to {largest_difference(parallel, serial):.1e} relative (target <= 1e-8)"
+    )
     print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
 
