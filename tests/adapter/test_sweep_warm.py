@@ -143,6 +143,26 @@ def test_a_warm_study_that_raises_is_flown_cold_from_scratch(monkeypatch):
     assert reused == first_problem and warm.problem == third_problem
 
 
+def test_a_failed_point_leaves_its_rank_no_problem_to_re_solve(monkeypatch):
+    class Failing(_StandInStudy):
+        def run(self) -> _Result:
+            result = super().run()
+            result.converged = False
+            return result
+
+    monkeypatch.setattr(sweep_module, "Study", _StandInStudy)
+    monkeypatch.setattr(_StandInStudy, "flown", [])
+    monkeypatch.setattr(sweep_module, "capture_state", lambda problem: {"x": 1.0})
+    plan = plan_for(GRID)
+    warm = WarmStarts(plan.settings.bands)
+    fly_point(plan, 0, plan.points[0], warm=warm)
+    assert warm.problem is not None and len(warm) == 1
+    monkeypatch.setattr(sweep_module, "Study", Failing)
+    failed = fly_point(plan, 2, plan.points[2], warm=warm)
+    assert not failed.converged and failed.start == "cold (from point 0 raised RuntimeError)"
+    assert warm.problem is None and len(warm) == 1
+
+
 # --- real missions --------------------------------------------------------------------------
 
 LIST = {"design": "list", "vary": {S_REF: {"values": [131.0, 126.0, 136.0]}, AR: {"values": [9.45, 9.0, 10.0]}}}
