@@ -14,6 +14,8 @@ REFUSALS = [
     (["--timeout", "0"], "argument --timeout: must be a finite number of seconds greater than 0, got '0'"),
     (["--timeout", "nan"], "argument --timeout: must be a finite number of seconds greater than 0, got 'nan'"),
     (["--timeout", "soon"], "argument --timeout: must be a number of seconds, got 'soon'"),
+    (["--case", "/nonexistent/case.toml"], "case file '/nonexistent/case.toml' does not exist"),
+    (["--case", "/dev/null", "--option", "x=1"], "case file '/dev/null' is not a regular file"),
 ]
 
 
@@ -49,3 +51,9 @@ def test_a_malformed_command_line_is_a_usage_error_with_its_document(cdadt):
     completed = cdadt("check", "--only", "--json")
     assert completed.status == 2 and "expected at least one argument" in completed.err
     assert "--only" in completed.document()["error"]
+
+
+def test_a_model_that_is_not_installed_is_counted_among_the_models_checked(cdadt):
+    completed = cdadt("check", "no_such_model_here")
+    assert completed.status == 1
+    assert "[1/1] no_such_model_here: FAILED" in completed.err, completed.err

@@ -118,9 +118,10 @@ def _seconds(text: str) -> float:
 class _Progress:
     """A one-line bar redrawn in place on a terminal; a line per check and per model otherwise."""
 
-    def __init__(self, stream: IO[str], checks_per_model: int, models: int) -> None:
+    def __init__(self, stream: IO[str], checks_per_model: int, runnable: int, models: int) -> None:
+        # Every model is counted as it finishes; only those that load run the checks the bar counts.
         self._stream, self._per_model, self._models = stream, max(checks_per_model, 1), models
-        self._total = self._per_model * models
+        self._total = self._per_model * max(runnable, 1)
         self._done_checks = self._done_models = 0
         self._tty = stream.isatty()
         self._current = ""
@@ -173,10 +174,12 @@ def run(args: argparse.Namespace) -> int:
     only = None if args.only is None else [name for group in args.only for name in group]
     selected = check_ids() if only is None else tuple(name for name in check_ids() if name in only)
     names, refused = _model_names(args.models)
-    if args.case is not None and not names and not refused:
+    if args.case is not None:
         from cdadt.conformance.case_panel import case_model_name, load_check_case
 
-        names = [case_model_name(load_check_case(args.case))]  # the case's own model
+        case = load_check_case(args.case)  # a case that cannot be read is the command's refusal, not a model's failure
+        if not names and not refused:
+            names = [case_model_name(case)]  # the case's own model
     # --option or --case say which one configuration to check; else the defaults and CHECK_OPTIONS.
     configured = bool(args.options or args.case)
     targets = discover(names, variants=not configured) if names or not refused else []
@@ -194,7 +197,7 @@ def run(args: argparse.Namespace) -> int:
     used = [(target.model, target.distribution) for target in targets]
     provenance = build_provenance(models=used, command=getattr(args, "command_line", None))
     runnable = sum(target.load_error is None for target in targets)
-    progress = _Progress(sys.stderr, len(selected), runnable)
+    progress = _Progress(sys.stderr, len(selected), runnable, len(targets))
     try:
         runs = run_isolated(targets, jobs=args.jobs, on_event=progress, timeout=args.timeout, checks=only)
     finally:
