@@ -59,7 +59,8 @@ A loads model for cdadt, `model_name = "$model_name"`.
     python -m pytest          # the same conformance suite, one test per check
 
 Edit `$package/loads.py`: `coefficients` is the physics, `drag_gradients` its exact derivatives,
-and `DRAG_DEPENDS_ON` the names the drag really depends on.
+and `DRAG_DEPENDS_ON` the names the drag really depends on (`moment_gradients` and
+`MOMENT_DEPENDS_ON` the same for the pitching moment).
 """)
 
 INIT = Template('''\
@@ -89,6 +90,9 @@ r"""A parabolic polar whose span efficiency follows the aspect ratio (Raymer, st
 
 .. math:: e = 1.78\\,(1 - 0.045\\,A\\!R^{0.68}) - 0.64, \\qquad
           C_D = C_{D_0} + \\frac{C_L^2}{\\pi e A\\!R}
+
+The pitching moment is a cambered section's, carried to the wing by the DATCOM relation
+(``cdadt.models.section_moment``), about an aerodynamic centre at the quarter chord.
 """
 
 from __future__ import annotations
@@ -97,14 +101,20 @@ from typing import ClassVar
 
 import numpy as np
 from cdadt.models import AeroCoefficients, AerodynamicLoads, FlightCondition, LoadsError, Planform
+from cdadt.models.section_moment import wing_zero_lift_moment
 from cdadt.models.validation import finite_vector, per_point
+
+# The airfoil's moment about its quarter chord (a NACA 2412-like camber), positive nose-up.
+SECTION_CM0 = -0.05
 
 
 class $cls(AerodynamicLoads):
-    """Induced drag with an aspect-ratio-dependent Oswald efficiency."""
+    """Induced drag with an aspect-ratio-dependent Oswald efficiency, and a camber moment."""
 
     model_name: ClassVar[str] = "$model_name"
     DRAG_DEPENDS_ON: ClassVar[tuple[str, ...]] = ("CL", "CD0", "AR")
+    # Cm about the quarter chord of the mean aerodynamic chord, positive nose-up.
+    MOMENT_DEPENDS_ON: ClassVar[tuple[str, ...]] = ("AR", "sweep")
     # Where the estimate is meant to be used; a mission outside it is reported, not refused.
     ENVELOPE: ClassVar[dict[str, tuple[float, float]]] = {"AR": (2.0, 40.0)}
 
@@ -131,7 +141,13 @@ class $cls(AerodynamicLoads):
         """Return CL and CD at every point."""
         e, _ = self.oswald(planform.aspect_ratio)
         cd = self._cd0(condition) + condition.CL**2 / (np.pi * e * planform.aspect_ratio)
-        return AeroCoefficients(CL=condition.CL, CD=cd)
+        cm, _, _ = wing_zero_lift_moment(SECTION_CM0, planform.aspect_ratio, planform.sweep)
+        return AeroCoefficients(CL=condition.CL, CD=cd, Cm=np.full_like(condition.CL, cm))
+
+    def moment_gradients(self, condition: FlightCondition, planform: Planform) -> dict[str, np.ndarray]:
+        """Return the exact derivatives of Cm for the names in MOMENT_DEPENDS_ON (sweep per degree)."""
+        _, per_ar, per_degree = wing_zero_lift_moment(SECTION_CM0, planform.aspect_ratio, planform.sweep)
+        return {"AR": np.full_like(condition.CL, per_ar), "sweep": np.full_like(condition.CL, per_degree)}
 
     def drag_gradients(self, condition: FlightCondition, planform: Planform) -> dict[str, np.ndarray]:
         """Return the exact derivatives of CD; names outside DRAG_DEPENDS_ON are zero."""

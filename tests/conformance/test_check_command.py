@@ -76,7 +76,7 @@ def test_check_parabolic_polar_json_passes_with_the_documented_shape():
         assert set(check) == {"check", "status", "message", "seconds", "worst_error", "tolerance"}
         assert check["status"] == "passed" and isinstance(check["seconds"], float)
     measured = {check["check"]: check for check in model["checks"] if check["tolerance"] is not None}
-    assert set(measured) == {"gradient_accuracy", "adapter_partials"}
+    assert set(measured) == {"gradient_accuracy", "moment_gradient_accuracy", "adapter_partials"}
     for check in measured.values():
         assert 0.0 <= check["worst_error"] < check["tolerance"] == 1e-5
 

@@ -30,6 +30,13 @@ from cdadt.conformance.contract_checks import (
     check_model_name,
 )
 from cdadt.conformance.derivative_checks import check_gradient_accuracy, check_sparsity
+from cdadt.conformance.moment_checks import (
+    check_moment_depends_on,
+    check_moment_gradient_accuracy,
+    check_moment_gradient_keys,
+    check_moment_points_independent,
+    check_moment_sparsity,
+)
 from cdadt.conformance.mutation_checks import check_input_mutation
 from cdadt.conformance.physics_checks import check_physical_drag
 from cdadt.conformance.precision_checks import check_double_precision
@@ -50,6 +57,7 @@ def all_checks() -> Iterator[Check]:
     yield check_model_name
     yield check_gradient_names
     yield check_drag_depends_on
+    yield check_moment_depends_on
     yield check_envelope
     yield check_drag_not_overridden
     yield check_build
@@ -63,6 +71,10 @@ def all_checks() -> Iterator[Check]:
     yield check_gradient_keys
     yield check_gradient_accuracy
     yield check_sparsity
+    yield check_moment_gradient_keys
+    yield check_moment_gradient_accuracy
+    yield check_moment_sparsity
+    yield check_moment_points_independent
     yield check_adapter_partials
     yield check_bad_input
     yield check_physical_drag

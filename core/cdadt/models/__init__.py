@@ -10,7 +10,7 @@ from cdadt.models.errors import LoadsError
 from cdadt.models.loads import AerodynamicLoads, FlightCondition
 from cdadt.models.planform import Planform, TrapezoidalPlanform, WingSection
 
-API_VERSION: tuple[int, int] = (1, 0)
+API_VERSION: tuple[int, int] = (1, 1)
 """The version of what a model author relies on: the hook, this API and the conformance check ids.
 
 ``(major, minor)``. A minor increase only adds (an optional class attribute, a check, a

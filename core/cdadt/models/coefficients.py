@@ -24,7 +24,11 @@ class AeroCoefficients(Pointwise):
         Lift and drag coefficients. Required.
     CY, Cl, Cm, Cn : array_like, optional
         Sideforce, rolling-, pitching- and yawing-moment coefficients. Default zero: what a
-        symmetric model in symmetric flight reports.
+        symmetric model in symmetric flight reports. The pitching moment ``Cm`` is taken about
+        the quarter chord of the wing's mean aerodynamic chord, positive nose-up, and made
+        dimensionless by dynamic pressure, reference area and mean aerodynamic chord; a model's
+        aerodynamic centre therefore lies ``0.25 - dCm/dCL`` mean aerodynamic chords aft of the
+        chord's leading edge.
 
     Raises
     ------
@@ -82,7 +86,7 @@ class AeroCoefficients(Pointwise):
 
     @property
     def Cm(self) -> np.ndarray:
-        """Pitching-moment coefficient."""
+        """Pitching-moment coefficient (about the quarter chord of the mean aerodynamic chord, nose-up)."""
         return self._values["Cm"]
 
     @property

@@ -8,7 +8,8 @@ adapter, the missions and the conformance suite treat it like any other:
 
 Every increment is an ordinary model of the form :math:`C_{D_0}` plus its own term, so any
 installed model can serve as one and its stand-alone conformance stays meaningful. Lift and
-moments are the base's. Gradients add, the :math:`C_{D_0}` entry being
+moments are the base's, and so are ``MOMENT_DEPENDS_ON`` and the moment gradients. Gradients
+add, the :math:`C_{D_0}` entry being
 :math:`\partial_{C_{D_0}} C_{D,\text{base}} + \sum_i (\partial_{C_{D_0}} C_{D,i} - 1)`;
 ``DRAG_DEPENDS_ON`` is the union of the parts' and ``ENVELOPE`` their intersection. Each part keeps its own
 workspace.
@@ -142,6 +143,11 @@ class CompositeLoads(AerodynamicLoads):
             cd = cd + (increment.CD - cd0)
         return AeroCoefficients(CL=base.CL, CD=cd, CY=base.CY, Cl=base.Cl, Cm=base.Cm, Cn=base.Cn)
 
+    def moment_gradients(self, condition: FlightCondition, planform: Planform) -> dict[str, np.ndarray]:
+        """Return the base's moment gradients: the moment is the base's (see ``MOMENT_DEPENDS_ON``)."""
+        self._cd0(condition)
+        return self._parts[0].moment_gradients(condition, planform)
+
     def drag_gradients(self, condition: FlightCondition, planform: Planform) -> dict[str, np.ndarray]:
         """Return the sum of the parts' gradients; an increment's CD0 entry enters less one.
 
@@ -235,6 +241,7 @@ def compose(base: type[AerodynamicLoads], *increments: type[AerodynamicLoads]) -
         "BASE": parts[0],
         "INCREMENTS": tuple(parts[1:]),
         "DRAG_DEPENDS_ON": tuple(name for name in _ORDER if name in declared),
+        "MOMENT_DEPENDS_ON": tuple(parts[0].MOMENT_DEPENDS_ON),
         # The [model] table's options are the base's: --set model.X=... reaches the base.
         "OPTIONS": MappingProxyType(dict(parts[0].OPTIONS)),
         "options": MappingProxyType(dict(parts[0].options)),

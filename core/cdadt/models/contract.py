@@ -20,6 +20,8 @@ __all__ = [
     "envelope_problem",
     "gradient_names_problem",
     "model_name_problem",
+    "moment_depends_on_problem",
+    "moment_support_problem",
 ]
 
 
@@ -69,6 +71,41 @@ def depends_on_problem(cls: type[AerodynamicLoads]) -> str | None:
     return None
 
 
+def moment_depends_on_problem(cls: type[AerodynamicLoads]) -> str | None:
+    """Say why ``MOMENT_DEPENDS_ON`` is unusable: not a tuple of distinct known names, or no method behind it."""
+    declared = getattr(cls, "MOMENT_DEPENDS_ON", ())
+    if isinstance(declared, str) or not isinstance(declared, tuple | list):
+        return f"{cls.__qualname__}.MOMENT_DEPENDS_ON must be a tuple of names, got {declared!r}"
+    allowed = AerodynamicLoads.GRADIENT_NAMES + AerodynamicLoads.OPTIONAL_GRADIENT_NAMES
+    unknown = [name for name in declared if name not in allowed]
+    if unknown:
+        return f"{cls.__qualname__}.MOMENT_DEPENDS_ON names {unknown}, which are not among {allowed}"
+    if len(set(declared)) != len(declared):
+        return f"{cls.__qualname__}.MOMENT_DEPENDS_ON repeats a name: {tuple(declared)}"
+    if declared and cls.moment_gradients is AerodynamicLoads.moment_gradients:
+        return (
+            f"{cls.__qualname__}.MOMENT_DEPENDS_ON names {tuple(declared)}, but the class does not implement "
+            "moment_gradients"
+        )
+    return None
+
+
+def moment_support_problem(cls: type[AerodynamicLoads]) -> str | None:
+    """Say why ``cls`` cannot be trimmed: it declares no pitching-moment gradients (or declares them wrongly).
+
+    What a case that asks for trim refuses a model with, by name.
+    """
+    problem = moment_depends_on_problem(cls)
+    if problem:
+        return problem
+    if not getattr(cls, "MOMENT_DEPENDS_ON", ()):
+        return (
+            f"model {getattr(cls, 'model_name', cls.__qualname__)!r} offers no pitching-moment gradients "
+            "(its MOMENT_DEPENDS_ON is empty), which trim needs"
+        )
+    return None
+
+
 def abstract_problem(cls: type[AerodynamicLoads]) -> str | None:
     """Say which abstract methods ``cls`` leaves unimplemented."""
     missing = sorted(getattr(cls, "__abstractmethods__", ()))
@@ -98,6 +135,7 @@ def contract_problems(obj: object) -> list[str]:
         model_name_problem,
         gradient_names_problem,
         depends_on_problem,
+        moment_depends_on_problem,
         envelope_problem,
         abstract_problem,
         drag_override_problem,

@@ -107,7 +107,8 @@ class AerodynamicLoads(abc.ABC):
 
     Subclasses set :attr:`model_name` and implement :meth:`build`, :meth:`coefficients` and
     :meth:`drag_gradients`; they narrow :attr:`DRAG_DEPENDS_ON` to what their drag really
-    depends on, which is the sparsity the adapter declares. :meth:`drag` is final: a subclass
+    depends on, which is the sparsity the adapter declares. A model that can be trimmed also
+    declares :attr:`MOMENT_DEPENDS_ON` and implements :meth:`moment_gradients`. :meth:`drag` is final: a subclass
     that overrides it is refused when the class is created, because it could report a drag
     inconsistent with its own drag coefficient.
 
@@ -131,6 +132,16 @@ class AerodynamicLoads(abc.ABC):
 
     DRAG_DEPENDS_ON: ClassVar[tuple[str, ...]] = GRADIENT_NAMES
     """Which gradient names the drag coefficient can depend on. Default: all seven."""
+
+    MOMENT_DEPENDS_ON: ClassVar[tuple[str, ...]] = ()
+    """Which names the pitching-moment coefficient depends on; empty: no moment gradients. Default: empty.
+
+    The vocabulary of :attr:`DRAG_DEPENDS_ON` (:attr:`GRADIENT_NAMES` and
+    :attr:`OPTIONAL_GRADIENT_NAMES`). A model that names any implements
+    :meth:`moment_gradients`, which returns exactly these keys; the adapter declares partials of
+    the moment for exactly these inputs. A model that names none still reports ``Cm`` from
+    :meth:`coefficients`, but cannot be trimmed: a case that asks for trim refuses it by name.
+    """
 
     OPTIONS: ClassVar[Mapping[str, Any]] = MappingProxyType({})
     """The model's settings and their defaults (e.g. lattice panel counts). Default: none.
@@ -243,6 +254,21 @@ class AerodynamicLoads(abc.ABC):
         Keys: every :attr:`GRADIENT_NAMES` entry, plus each optional name the model declares in
         :attr:`DRAG_DEPENDS_ON`. ``area`` is per square metre and ``sweep`` per degree.
         """
+
+    def moment_gradients(self, condition: FlightCondition, planform: Planform) -> dict[str, np.ndarray]:
+        """Return the analytic derivatives of Cm, one array of CL's shape per :attr:`MOMENT_DEPENDS_ON` name.
+
+        Optional: a model implements it exactly when it declares :attr:`MOMENT_DEPENDS_ON`. Cm is
+        the one :meth:`coefficients` reports (about the quarter chord of the mean aerodynamic
+        chord, positive nose-up); the units are those of :meth:`drag_gradients` (``area`` per
+        square metre, ``sweep`` per degree). The default refuses, naming the model.
+
+        Raises
+        ------
+        LoadsError
+            From the default: the model offers no moment gradients.
+        """
+        raise LoadsError(f"{self.model_name} offers no pitching-moment gradients (its MOMENT_DEPENDS_ON is empty)")
 
     def drag(self, condition: FlightCondition, planform: Planform) -> np.ndarray:
         """Return the drag force in newtons: CD times dynamic pressure times reference area."""

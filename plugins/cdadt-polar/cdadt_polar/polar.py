@@ -1,20 +1,25 @@
-r"""The parabolic drag polar, the same equation OpenConcept's ``PolarDrag`` evaluates.
+r"""The parabolic drag polar, the same equation OpenConcept's ``PolarDrag`` evaluates, and a linear moment polar.
 
-.. math:: C_D = C_{D_0} + \frac{C_L^2}{\pi e A\!R}
+.. math:: C_D = C_{D_0} + \frac{C_L^2}{\pi e A\!R}, \qquad
+   C_m = C_{m_0} + \left(\tfrac{1}{4} - x_{ac}\right) C_L
 
 Reproducing the reference exactly is what proves the machinery around a model faithful before
-new physics rides on it.
+new physics rides on it. The moment, about the quarter chord of the mean aerodynamic chord, is
+that of a wing whose aerodynamic centre lies ``x_ac`` mean aerodynamic chords aft of the chord's
+leading edge and whose moment there is ``cm0``; by default the centre is at the quarter chord
+and the moment zero, so Cm is zero as it always was.
 """
 
 from __future__ import annotations
 
-from typing import ClassVar
+from collections.abc import Mapping
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from cdadt.models import AeroCoefficients, AerodynamicLoads, FlightCondition, LoadsError, Planform
-from cdadt.models.validation import finite_vector, per_point, positive_float
+from cdadt.models.validation import finite_float, finite_vector, per_point, positive_float
 
 __all__ = ["PolarLoads"]
 
@@ -34,6 +39,14 @@ class PolarLoads(AerodynamicLoads):
     LoadsError
         If the span efficiency is not positive, or a value is not finite.
 
+    .. rubric:: Options
+
+    cm0 : float
+        Pitching moment about the aerodynamic centre, positive nose-up. Default 0.
+    x_ac : float
+        Aerodynamic centre, in mean aerodynamic chords aft of the chord's leading edge. Default
+        0.25, the quarter chord (thin-airfoil theory's), where ``Cm`` does not change with lift.
+
     Examples
     --------
     >>> from cdadt.models.planform import TrapezoidalPlanform
@@ -47,10 +60,19 @@ class PolarLoads(AerodynamicLoads):
     model_name: ClassVar[str] = "parabolic_polar"
     DRAG_DEPENDS_ON: ClassVar[tuple[str, ...]] = ("CL", "CD0", "e", "AR")
     """Sweep, taper and area are not in the equation, so no partials are declared for them."""
+    MOMENT_DEPENDS_ON: ClassVar[tuple[str, ...]] = ("CL",)
+    """The moment polar is a line in CL (its slope is zero with the default ``x_ac``)."""
+    OPTIONS: ClassVar[Mapping[str, Any]] = {"cm0": 0.0, "x_ac": 0.25}
 
     def __init__(self, span_efficiency: float, zero_lift_drag: ArrayLike = 0.0) -> None:
         self._span_efficiency = positive_float("span_efficiency", span_efficiency, LoadsError)
         self._zero_lift_drag = finite_vector("zero_lift_drag", zero_lift_drag, LoadsError)
+
+    @classmethod
+    def check_options(cls, options: Mapping[str, Any]) -> None:
+        """Refuse a moment polar that is not finite."""
+        for name in ("cm0", "x_ac"):
+            finite_float(f"{cls.model_name}: option {name}", options[name], LoadsError)
 
     @classmethod
     def build(
@@ -85,10 +107,20 @@ class PolarLoads(AerodynamicLoads):
     def _cd0(self, condition: FlightCondition) -> np.ndarray:
         return per_point("zero_lift_drag", self._zero_lift_drag, len(condition), LoadsError)
 
+    def moment_slope(self) -> float:
+        """Return dCm/dCL, which is ``0.25 - x_ac``: the arm from the aerodynamic centre to the quarter chord."""
+        return 0.25 - self.options["x_ac"]
+
     def coefficients(self, condition: FlightCondition, planform: Planform) -> AeroCoefficients:
-        """Return CL and CD at every point; the polar carries no sideforce or moment."""
+        """Return CL, CD and Cm at every point; the polar carries no sideforce or lateral moments."""
         cd = self._cd0(condition) + self.induced_drag_factor(planform) * condition.CL**2
-        return AeroCoefficients(CL=condition.CL, CD=cd)
+        cm = self.options["cm0"] + self.moment_slope() * condition.CL
+        return AeroCoefficients(CL=condition.CL, CD=cd, Cm=cm)
+
+    def moment_gradients(self, condition: FlightCondition, planform: Planform) -> dict[str, np.ndarray]:
+        """Return dCm/dCL, the line's slope, at every point."""
+        self._cd0(condition)  # the same length check as coefficients()
+        return {"CL": np.full_like(condition.CL, self.moment_slope())}
 
     def drag_gradients(self, condition: FlightCondition, planform: Planform) -> dict[str, np.ndarray]:
         """Return the analytic derivatives of CD; area, sweep and taper are explicitly zero."""

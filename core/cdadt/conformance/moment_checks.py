@@ -1,0 +1,297 @@
+r"""Checks of the pitching moment: its declaration, its gradients' keys, accuracy and sparsity, its points.
+
+They judge a model that declares :attr:`~cdadt.models.AerodynamicLoads.MOMENT_DEPENDS_ON` as the
+derivative checks judge its drag, on the same panel (the fixed and random wings, the random ones
+at Mach numbers between any model's samples) and with the same step study, against the moment's
+own floor:
+
+.. math:: \varepsilon = \frac{|g - d|}{\max\left(|g|,\ |d|,\ C_{m,\text{floor}} / x_\text{ref}\right)}
+
+with :data:`CM_FLOOR` in place of a drag count. A model that declares no moment gradients is
+valid: every check but ``moment_depends_on`` skips it, saying so.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from cdadt.conformance.behaviour_checks import POINTWISE_RTOL
+from cdadt.conformance.differences import EFFECT_STEP, GRADIENT_RTOL, RELATIVE_STEPS, input_value, reference_magnitude
+from cdadt.conformance.evaluation import build, coefficients_of, fail
+from cdadt.conformance.outcomes import CheckSkipped, Measurement
+from cdadt.conformance.panel import (
+    CHECKED_NAMES,
+    LOWER_BOUNDS,
+    NAME_SCALES,
+    PANEL_SPAN_EFFICIENCY,
+    PANEL_ZERO_LIFT_DRAG,
+    PanelWing,
+    envelope_wings,
+    panel_wings,
+)
+from cdadt.models import AerodynamicLoads, FlightCondition, Planform, TrapezoidalPlanform, contract
+
+__all__ = [
+    "CM_FLOOR",
+    "check_moment_depends_on",
+    "check_moment_gradient_accuracy",
+    "check_moment_gradient_keys",
+    "check_moment_points_independent",
+    "check_moment_sparsity",
+    "moment_difference",
+    "moment_gradients_problem",
+]
+
+CM_FLOOR = 1e-4
+"""The smallest change in Cm the checks treat as meaningful.
+
+On the B738 wing it is the moment a tail lift coefficient of about 2.5e-5 balances: far below
+anything trim or a static margin can resolve, and far above a solver's rounding.
+"""
+
+_PLANFORM_FIELDS = {"area": "area", "AR": "aspect_ratio", "sweep": "sweep", "taper": "taper"}
+
+
+def _declared(model: type[AerodynamicLoads]) -> tuple[str, ...]:
+    """Return the model's moment names, or skip: none declared, or declared wrongly (another check's)."""
+    problem = contract.moment_depends_on_problem(model)
+    if problem:
+        raise CheckSkipped(f"{problem} (judged by check moment_depends_on)")
+    declared = tuple(getattr(model, "MOMENT_DEPENDS_ON", ()))
+    if not declared:
+        raise CheckSkipped(
+            "the model offers no pitching-moment gradients (MOMENT_DEPENDS_ON is empty): a valid model, "
+            "which a case that asks for trim refuses"
+        )
+    return declared
+
+
+def moment_gradients_problem(result: object, model: type[AerodynamicLoads], condition: FlightCondition) -> str | None:
+    """Say what is wrong with what ``moment_gradients()`` returned, if anything."""
+    if not isinstance(result, Mapping):
+        return f"moment_gradients() returned {type(result).__name__}, not a dict"
+    declared = tuple(model.MOMENT_DEPENDS_ON)
+    missing = [name for name in declared if name not in result]
+    if missing:
+        return f"moment_gradients() has no {', '.join(map(repr, missing))}, which MOMENT_DEPENDS_ON declares"
+    extra = sorted(str(name) for name in result if name not in declared)
+    if extra:
+        return f"moment_gradients() returns {extra}, which MOMENT_DEPENDS_ON does not declare"
+    for name, value in result.items():
+        try:
+            array = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            return f"moment_gradients()[{name!r}] is not numeric: {value!r}"
+        if array.shape != condition.CL.shape:
+            return f"moment_gradients()[{name!r}] has shape {array.shape}; CL has {condition.CL.shape}"
+        if not np.all(np.isfinite(array)):
+            return f"moment_gradients()[{name!r}] is not finite: {array!r}"
+    return None
+
+
+def _moment_gradients_of(
+    built: AerodynamicLoads, model: type[AerodynamicLoads], condition: FlightCondition, planform: Planform
+) -> dict[str, np.ndarray]:
+    """Return ``built.moment_gradients(...)`` as float arrays; skip when keys, shapes or values are wrong."""
+    result = built.moment_gradients(condition, planform)
+    problem = moment_gradients_problem(result, model, condition)
+    if problem:
+        raise CheckSkipped(f"{problem} (judged by check moment_gradient_keys)")
+    return {name: np.asarray(value, dtype=float) for name, value in result.items()}
+
+
+def _moment_with(
+    model: type[AerodynamicLoads],
+    planform: TrapezoidalPlanform,
+    condition: FlightCondition,
+    name: str,
+    value: np.ndarray,
+    workspace: object,
+) -> np.ndarray:
+    """Return Cm at every point with input ``name`` set to ``value``; the model is rebuilt."""
+    span_efficiency, zero_lift_drag = PANEL_SPAN_EFFICIENCY, PANEL_ZERO_LIFT_DRAG
+    if name in ("CL", "mach", "altitude"):
+        condition = condition.replace(**{name: value})
+    elif name == "e":
+        span_efficiency = float(value)
+    elif name == "CD0":
+        zero_lift_drag = float(value)
+    else:
+        numbers = {field: getattr(planform, field) for field in _PLANFORM_FIELDS.values()}
+        numbers[_PLANFORM_FIELDS[name]] = float(value)
+        planform = TrapezoidalPlanform(**numbers)
+    built = build(model, planform, span_efficiency=span_efficiency, zero_lift_drag=zero_lift_drag, workspace=workspace)
+    return np.array(coefficients_of(built, condition, planform).Cm, dtype=float)
+
+
+def moment_difference(
+    model: type[AerodynamicLoads],
+    planform: TrapezoidalPlanform,
+    condition: FlightCondition,
+    name: str,
+    relative_step: float,
+    base_cm: np.ndarray,
+    workspace: object = None,
+) -> np.ndarray:
+    """Return dCm/d``name`` at every point by a second-order finite difference.
+
+    The scheme of :func:`~cdadt.conformance.differences.finite_difference`, applied to Cm:
+    central, or one-sided of second order where the step would leave the input's domain.
+    """
+    x = input_value(name, planform, condition)
+    step = relative_step * np.maximum(np.abs(x), NAME_SCALES[name])
+    bound = LOWER_BOUNDS.get(name)
+    central = np.ones(x.shape, dtype=bool) if bound is None else (x - step > bound)
+    low = np.where(central, x - step, x + step)
+    high = np.where(central, x + step, x + 2.0 * step)
+    f_low = _moment_with(model, planform, condition, name, low, workspace)
+    f_high = _moment_with(model, planform, condition, name, high, workspace)
+    centred = (f_high - f_low) / (high - low)
+    one_sided = (-3.0 * base_cm + 4.0 * f_low - f_high) / (high - x)
+    return np.where(central, centred, one_sided)
+
+
+def _error(analytic: np.ndarray, estimate: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    scale = np.maximum(np.maximum(np.abs(analytic), np.abs(estimate)), CM_FLOOR / reference)
+    return np.abs(analytic - estimate) / scale
+
+
+def _negligible(derivative: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    return np.abs(derivative) * reference <= GRADIENT_RTOL * CM_FLOOR
+
+
+def _where(wing: PanelWing, condition: FlightCondition, index: int) -> str:
+    return (
+        f"wing {wing.label}, point {index} (CL {condition.CL[index]:g}, Mach {condition.mach[index]:g}, "
+        f"altitude {condition.altitude[index]:g} m)"
+    )
+
+
+def _base(model: type[AerodynamicLoads], wing: PanelWing, workspace: object) -> tuple[np.ndarray, dict]:
+    built = build(model, wing.planform, workspace=workspace)
+    cm = np.array(coefficients_of(built, wing.condition, wing.planform).Cm, dtype=float)
+    return cm, _moment_gradients_of(built, model, wing.condition, wing.planform)
+
+
+def _panel(model: type[AerodynamicLoads], wings: list[PanelWing]) -> list[PanelWing]:
+    if not wings:
+        raise CheckSkipped("the model's ENVELOPE excludes every panel wing (judged by check envelope)")
+    return wings
+
+
+def check_moment_depends_on(model: type[AerodynamicLoads]) -> None:
+    """``MOMENT_DEPENDS_ON`` is a tuple of distinct names of the drag's, and naming any needs ``moment_gradients``."""
+    problem = contract.moment_depends_on_problem(model)
+    if problem:
+        raise AssertionError(problem)
+
+
+def check_moment_gradient_keys(model: type[AerodynamicLoads]) -> None:
+    """``moment_gradients`` returns exactly the declared names, each finite and of CL's shape, on every panel wing."""
+    _declared(model)
+    workspace = model.new_workspace()
+    for wing in _panel(model, list(panel_wings(model))):
+        built = build(model, wing.planform, workspace=workspace)
+        coefficients_of(built, wing.condition, wing.planform)
+        problem = moment_gradients_problem(built.moment_gradients(wing.condition, wing.planform), model, wing.condition)
+        if problem:
+            raise AssertionError(f"on wing {wing.label}: {problem}")
+
+
+def check_moment_gradient_accuracy(model: type[AerodynamicLoads]) -> Measurement:
+    """Every declared moment gradient agrees with central finite differences of Cm at its best step."""
+    declared = [name for name in CHECKED_NAMES if name in _declared(model)]
+    workspace = model.new_workspace()
+    worst: dict[str, tuple[float, str, float, float, float]] = {}
+    for wing in _panel(model, list(envelope_wings(model))):
+        cm, gradients = _base(model, wing, workspace)
+        points = wing.condition
+        for name in declared:
+            reference = reference_magnitude(name, input_value(name, wing.planform, points), len(points))
+            estimates = np.array(
+                [moment_difference(model, wing.planform, points, name, step, cm, workspace) for step in RELATIVE_STEPS]
+            )
+            errors = np.array([_error(gradients[name], estimate, reference) for estimate in estimates])
+            best_step = np.argmin(errors, axis=0)
+            best = errors[best_step, np.arange(len(points))]
+            index = int(np.argmax(best))
+            if name not in worst or best[index] > worst[name][0]:
+                worst[name] = (
+                    float(best[index]),
+                    _where(wing, points, index),
+                    float(gradients[name][index]),
+                    float(estimates[best_step[index], index]),
+                    float(RELATIVE_STEPS[best_step[index]]),
+                )
+    wrong = [
+        f"d Cm/d {name} is off by {error:.2g} at {where}: analytic {analytic:.6g}, finite difference "
+        f"{estimate:.6g} (best relative step {step:g})"
+        for name, (error, where, analytic, estimate, step) in worst.items()
+        if error > GRADIENT_RTOL
+    ]
+    if wrong:
+        fail(model, f"{'; '.join(wrong)} (tolerance {GRADIENT_RTOL:g})")
+    name, (error, where, *_) = max(worst.items(), key=lambda item: item[1][0])
+    each = ", ".join(f"{other} {found[0]:.1e}" for other, found in worst.items())
+    return Measurement(error, GRADIENT_RTOL, f"d Cm/d {name} at {where}; by name: {each}")
+
+
+def check_moment_sparsity(model: type[AerodynamicLoads]) -> None:
+    """Cm does not move with any name ``MOMENT_DEPENDS_ON`` leaves out (Mach and altitude included).
+
+    Under-declaring fails: the adapter would declare no partial of the moment and a trimmed
+    mission's gradient would miss the dependence. Over-declaring is not reported: a moment's
+    dependence often vanishes at particular option values (an aerodynamic centre at the quarter
+    chord makes dCm/dCL zero) without leaving the equation.
+    """
+    declared = _declared(model)
+    undeclared = [name for name in CHECKED_NAMES if name not in declared]
+    problems: dict[str, str] = {}
+    workspace = model.new_workspace()
+    for wing in _panel(model, list(envelope_wings(model))):
+        condition = wing.condition
+        cm, _ = _base(model, wing, workspace)
+        for name in undeclared:
+            if name in problems:
+                continue
+            reference = reference_magnitude(name, input_value(name, wing.planform, condition), len(condition))
+            effect = moment_difference(model, wing.planform, condition, name, EFFECT_STEP, cm, workspace)
+            moved = ~_negligible(effect, reference)
+            if moved.any():
+                index = int(np.flatnonzero(moved)[0])
+                problems[name] = (
+                    f"Cm moves with {name} at {_where(wing, condition, index)} (by {effect[index]:.3g} per unit), "
+                    "but MOMENT_DEPENDS_ON does not declare it"
+                )
+    if problems:
+        fail(model, "under-declared: " + "; ".join(problems[name] for name in CHECKED_NAMES if name in problems))
+
+
+def check_moment_points_independent(model: type[AerodynamicLoads]) -> None:
+    """Cm and its gradients at a point do not depend on the other points evaluated with it."""
+    _declared(model)
+    workspace = model.new_workspace()
+    for wing in _panel(model, list(panel_wings(model))[:2]):
+        built = build(model, wing.planform, workspace=workspace)
+        together = np.array(coefficients_of(built, wing.condition, wing.planform).Cm, dtype=float)
+        gradients = _moment_gradients_of(built, model, wing.condition, wing.planform)
+        for index in range(len(wing.condition)):
+            alone = wing.condition[index]
+            cm = np.array(coefficients_of(built, alone, wing.planform).Cm, dtype=float)
+            single = _moment_gradients_of(built, model, alone, wing.planform)
+            found = {"Cm": (together[index], cm[0], CM_FLOOR)}
+            found.update(
+                {
+                    f"d Cm/d {name}": (gradients[name][index], single[name][0], CM_FLOOR / NAME_SCALES[name])
+                    for name in gradients
+                }
+            )
+            for what, (within, by_itself, floor) in found.items():
+                if not np.isclose(by_itself, within, rtol=POINTWISE_RTOL, atol=POINTWISE_RTOL * floor):
+                    fail(
+                        model,
+                        f"{what} at point {index} evaluated within the whole condition is {within:.17g}, "
+                        f"but {by_itself:.17g} evaluated alone (wing {wing.label})",
+                    )
