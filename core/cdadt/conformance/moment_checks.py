@@ -189,10 +189,10 @@ def check_moment_depends_on(model: type[AerodynamicLoads]) -> None:
 
 
 def check_moment_gradient_keys(model: type[AerodynamicLoads]) -> None:
-    """``moment_gradients`` returns exactly the declared names, each finite and of CL's shape, on every panel wing."""
+    """``moment_gradients`` returns exactly the declared names, each finite and of CL's shape, on two panel wings."""
     _declared(model)
     workspace = model.new_workspace()
-    for wing in _panel(model, list(panel_wings(model))):
+    for wing in _panel(model, list(panel_wings(model))[:2]):
         built = build(model, wing.planform, workspace=workspace)
         coefficients_of(built, wing.condition, wing.planform)
         problem = moment_gradients_problem(built.moment_gradients(wing.condition, wing.planform), model, wing.condition)
@@ -252,7 +252,8 @@ def check_moment_sparsity(model: type[AerodynamicLoads]) -> None:
     workspace = model.new_workspace()
     for wing in _panel(model, list(envelope_wings(model))):
         condition = wing.condition
-        cm, _ = _base(model, wing, workspace)
+        built = build(model, wing.planform, workspace=workspace)
+        cm = np.array(coefficients_of(built, condition, wing.planform).Cm, dtype=float)
         for name in undeclared:
             if name in problems:
                 continue

@@ -6,6 +6,13 @@ gives the induced-drag polar exactly (the lattice is linear in circulation):
 
 .. math:: C_D = C_{D_0} + C_{D,min} + k\,(C_L - C_{L,minD})^2
 
+The pitching moment about the quarter chord of the mean aerodynamic chord is the lattice's
+near-field moment at the angle where its near-field lift is the flight CL, from the exact
+near-field moment polar of the same three solves (:mod:`~cdadt_openavl.lattice.moment`), plus
+the wing's camber moment carried from the option ``section_cm0`` by the DATCOM relation
+(:func:`cdadt.models.section_moment.wing_zero_lift_moment`). Its aerodynamic centre is AVL's own
+neutral point of the wing.
+
 Between Mach samples the polar coefficients are interpolated by the polynomial in
 :math:`\beta = \sqrt{1-M^2}` through the samples (by default nine, at Chebyshev points of
 :math:`\beta`): on the B738 wing CD is within 1e-10 of a direct solve at any Mach in range and
@@ -13,6 +20,8 @@ dCD/dM within 2e-5 of the lattice's exact derivative (relative to its largest va
 reported is the interpolant's, so it is the exact derivative of the reported drag. Planform derivatives come from
 optvl's adjoint with respect to section chords, leading edges and reference data, chained
 through :meth:`~cdadt.models.TrapezoidalPlanform.geometry` differentiated by ``jax.jacfwd``.
+The moment's derivatives are made the same way, from the adjoints of the moment and the
+near-field lift, asked for only when :meth:`OpenAVLLoads.moment_gradients` is.
 """
 
 from __future__ import annotations
@@ -27,15 +36,17 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from cdadt.models import AeroCoefficients, AerodynamicLoads, FlightCondition, LoadsError, Planform, TrapezoidalPlanform
-from cdadt.models.validation import finite_vector, per_point
+from cdadt.models.section_moment import wing_zero_lift_moment
+from cdadt.models.validation import finite_float, finite_vector, per_point
 from cdadt_openavl import lattice
 from cdadt_openavl.lattice import HalfWing, LatticeEngine, LatticeError, Polar
 from cdadt_openavl.lattice.mach import LEBESGUE_MAX
+from cdadt_openavl.lattice.moment import MOMENT_TERMS, moment_at_lift
 
 __all__ = ["LatticeWorkspace", "OpenAVLLoads"]
 
-_POLAR_TERMS = ("CDmin", "k", "CLminD", "Cm0", "dCm_dCL")
-# The terms of the drag polar, the only ones differentiated (the API differentiates CD alone).
+_POLAR_TERMS = ("CDmin", "k", "CLminD", *MOMENT_TERMS)
+# The terms of the drag polar, differentiated for drag_gradients.
 _DRAG_TERMS = ("CDmin", "k", "CLminD")
 _PLANFORM_NAMES = ("area", "AR", "sweep", "taper")
 # An inviscid lattice's coefficients are scale-invariant: at fixed AR, sweep and taper the area
@@ -92,6 +103,19 @@ def _check_mach_samples(model_name: str, samples: Any) -> None:
         )
 
 
+def _chained(polars: Sequence[Polar], terms: Sequence[str], geometry: np.ndarray) -> np.ndarray:
+    """Return ``[sample, term, planform]``: each polar's adjoint partials of ``terms`` times the geometry Jacobian."""
+    partials = np.array(
+        [
+            [np.concatenate([np.ravel(polar.partials[term][name]) for name in _GEOMETRY_INPUTS]) for term in terms]
+            for polar in polars
+        ]
+    )
+    chained = partials @ geometry
+    chained.setflags(write=False)
+    return chained
+
+
 def _planform_inputs(planform_vector: Any) -> dict[str, Any]:
     import jax.numpy as jnp
 
@@ -107,16 +131,21 @@ class SolvedPlanform:
     polars : tuple of Polar
         One per Mach sample, in the order of the samples.
     terms : Mapping[str, numpy.ndarray]
-        Each polar coefficient (``CDmin``, ``k``, ``CLminD``, ``Cm0``, ``dCm_dCL``) at every sample.
+        Each polar coefficient (``CDmin``, ``k``, ``CLminD`` and the moment polar's
+        :data:`~cdadt_openavl.lattice.moment.MOMENT_TERMS`) at every sample.
     planform_gradients : numpy.ndarray or None
         ``[sample, term, planform]``: d(CDmin, k, CLminD) / d(area, AR, sweep, taper) at each
         sample, the engine's adjoint partials chained through the geometry Jacobian. ``None``
         when solved for values only.
+    moment_gradients : numpy.ndarray or None
+        ``[sample, term, planform]``: the same for the moment polar's terms; ``None`` unless
+        solved with moments.
     """
 
     polars: tuple[Polar, ...]
     terms: Mapping[str, np.ndarray]
     planform_gradients: np.ndarray | None
+    moment_gradients: np.ndarray | None = None
 
 
 class LatticeWorkspace:
@@ -134,8 +163,13 @@ class LatticeWorkspace:
         self._planforms: OrderedDict[tuple, SolvedPlanform] = OrderedDict()
         self._planforms_kept = planforms
 
-    def solved(self, planform: TrapezoidalPlanform, options: Mapping[str, Any], derivatives: bool) -> SolvedPlanform:
+    def solved(
+        self, planform: TrapezoidalPlanform, options: Mapping[str, Any], derivatives: bool, moments: bool = False
+    ) -> SolvedPlanform:
         """Return (solving if needed) the planform's polars at every Mach sample of ``options``.
+
+        ``moments`` (with ``derivatives``) also differentiates the moment polar, which costs
+        three more adjoints per Mach sample than the drag's four.
 
         Raises
         ------
@@ -144,38 +178,35 @@ class LatticeWorkspace:
         """
         density = (options["chordwise_panels"], options["spanwise_panels"])
         key = (planform.key, density, tuple(options["mach_samples"]))
+        moments = moments and derivatives
         hit = self._planforms.get(key)
-        if hit is not None and (hit.planform_gradients is not None or not derivatives):
+        if (
+            hit is not None
+            and (hit.planform_gradients is not None or not derivatives)
+            and (hit.moment_gradients is not None or not moments)
+        ):
             self._planforms.move_to_end(key)
             return hit
         wing = HalfWing(**lattice_inputs(*planform.key))
-        if derivatives:  # only drag is differentiated: no moment adjoints
+        if derivatives:
             polars = tuple(
-                self.engine.solve_with_derivatives(wing, mach, *density, moments=False)
+                self.engine.solve_with_derivatives(wing, mach, *density, moments=moments)
                 for mach in options["mach_samples"]
             )
         else:
             polars = tuple(self.engine.solve(wing, mach, *density) for mach in options["mach_samples"])
-        gradients = None
+        gradients = moment_gradients = None
         if derivatives:
             jacobian = self.geometry_jacobian(planform)
             # Rows of the flattened engine inputs, in the order their partials are flattened.
             geometry = np.concatenate(
                 [np.reshape(jacobian[name], (-1, len(_PLANFORM_NAMES))) for name in _GEOMETRY_INPUTS]
             )
-            partials = np.array(
-                [
-                    [
-                        np.concatenate([np.ravel(polar.partials[term][name]) for name in _GEOMETRY_INPUTS])
-                        for term in _DRAG_TERMS
-                    ]
-                    for polar in polars
-                ]
-            )
-            gradients = partials @ geometry
-            gradients.setflags(write=False)
+            gradients = _chained(polars, _DRAG_TERMS, geometry)
+            if moments:
+                moment_gradients = _chained(polars, MOMENT_TERMS, geometry)
         terms = {term: np.array([getattr(polar, term) for polar in polars]) for term in _POLAR_TERMS}
-        entry = self._planforms[key] = SolvedPlanform(polars, MappingProxyType(terms), gradients)
+        entry = self._planforms[key] = SolvedPlanform(polars, MappingProxyType(terms), gradients, moment_gradients)
         self._planforms.move_to_end(key)
         while len(self._planforms) > self._planforms_kept:
             self._planforms.popitem(last=False)
@@ -218,6 +249,10 @@ class OpenAVLLoads(AerodynamicLoads):
         Chebyshev points of beta over ``[0, 0.9]`` (:func:`~cdadt_openavl.lattice.chebyshev_samples`).
         Samples whose polynomial would amplify errors more than
         :data:`~cdadt_openavl.lattice.mach.LEBESGUE_MAX`-fold (many, equally spaced) are refused.
+    section_cm0 : float
+        The airfoil's zero-lift moment about its quarter chord, positive nose-up (about -0.05 for
+        a moderately cambered section). Default 0: the lattice's flat sections carry none. Added
+        to Cm as the wing's, by :func:`~cdadt.models.section_moment.wing_zero_lift_moment`.
     """
 
     model_name: ClassVar[str] = "vortex_lattice"
@@ -225,10 +260,13 @@ class OpenAVLLoads(AerodynamicLoads):
     """Not ``e`` (the lattice computes its own) and not ``area``: the coefficients of an inviscid
     lattice do not change when the wing is scaled at fixed shape, so area reaches the drag force
     only through ``q S``, which the adapter differentiates."""
+    MOMENT_DEPENDS_ON: ClassVar[tuple[str, ...]] = ("CL", "AR", "sweep", "taper", "mach")
+    """The same names as the drag's but ``CD0``: the moment is scale-invariant too."""
     OPTIONS: ClassVar[Mapping[str, Any]] = {
         "chordwise_panels": lattice.DEFAULT_NCHORD,
         "spanwise_panels": lattice.DEFAULT_NSPAN,
         "mach_samples": lattice.chebyshev_samples(0.0, lattice.MACH_MAX, 9),
+        "section_cm0": 0.0,
     }
 
     def __init__(self, zero_lift_drag: ArrayLike, workspace: LatticeWorkspace) -> None:
@@ -243,6 +281,7 @@ class OpenAVLLoads(AerodynamicLoads):
         except LatticeError as exc:
             raise LoadsError(f"{cls.model_name}: {exc}") from None
         _check_mach_samples(cls.model_name, options["mach_samples"])
+        finite_float(f"{cls.model_name}: option section_cm0", options["section_cm0"], LoadsError)
 
     @classmethod
     def new_workspace(cls) -> LatticeWorkspace:
@@ -278,12 +317,19 @@ class OpenAVLLoads(AerodynamicLoads):
 
     # -- evaluation ------------------------------------------------------------------------
 
-    def _solved(self, planform: Planform, derivatives: bool) -> SolvedPlanform:
+    def _solved(self, planform: Planform, derivatives: bool, moments: bool = False) -> SolvedPlanform:
         """Solve (or recall) the polar at every Mach sample for this planform."""
         if not isinstance(planform, TrapezoidalPlanform):
             raise LoadsError(f"{self.model_name} builds its lattice from a TrapezoidalPlanform, got {planform!r}")
         try:
-            return self._workspace.solved(planform, self.options, derivatives)
+            return self._workspace.solved(planform, self.options, derivatives, moments)
+        except LatticeError as exc:
+            raise LoadsError(f"{self.model_name}: {exc}") from None
+
+    def _moment(self, cl: np.ndarray, terms: Mapping[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray, dict]:
+        """Return the near-field moment at ``cl``, dCm/dCL and dCm/d(moment term), or refuse."""
+        try:
+            return moment_at_lift(cl, {name: terms[name] for name in MOMENT_TERMS})
         except LatticeError as exc:
             raise LoadsError(f"{self.model_name}: {exc}") from None
 
@@ -313,7 +359,33 @@ class OpenAVLLoads(AerodynamicLoads):
         terms = self._terms(self._solved(planform, derivatives=False), weights)
         cl = condition.CL
         cd = cd0 + terms["CDmin"] + terms["k"] * (cl - terms["CLminD"]) ** 2
-        return AeroCoefficients(CL=cl, CD=cd, Cm=terms["Cm0"] + terms["dCm_dCL"] * cl)
+        cm, _, _ = self._moment(cl, terms)
+        camber, _, _ = wing_zero_lift_moment(self.options["section_cm0"], planform.aspect_ratio, planform.sweep)
+        return AeroCoefficients(CL=cl, CD=cd, Cm=cm + camber)
+
+    def moment_gradients(self, condition: FlightCondition, planform: Planform) -> dict[str, np.ndarray]:
+        """Return the exact derivatives of Cm: lattice adjoint, planform Jacobian, Mach weights, camber relation."""
+        self._cd0(condition)
+        weights, d_weights = self._weights(condition)
+        solved = self._solved(planform, derivatives=True, moments=True)
+        cl = condition.CL
+        _, per_cl, per_term = self._moment(cl, self._terms(solved, weights))
+        mach_slopes = self._terms(solved, d_weights)
+        planform_total = np.zeros((len(cl), len(_PLANFORM_NAMES)))
+        for index, term in enumerate(MOMENT_TERMS):
+            planform_total += per_term[term][:, None] * (weights @ solved.moment_gradients[:, index, :])
+        _, per_ar, per_degree = wing_zero_lift_moment(
+            self.options["section_cm0"], planform.aspect_ratio, planform.sweep
+        )
+        camber = {"AR": per_ar, "sweep": per_degree, "taper": 0.0}
+        gradients = {
+            "CL": per_cl,
+            "mach": sum(per_term[term] * mach_slopes[term] for term in MOMENT_TERMS),
+        }
+        for column, name in enumerate(_PLANFORM_NAMES):
+            if name in _SHAPE_NAMES:
+                gradients[name] = planform_total[:, column] + camber[name]
+        return gradients
 
     def drag_gradients(self, condition: FlightCondition, planform: Planform) -> dict[str, np.ndarray]:
         """Return the exact derivatives of CD: lattice adjoint, planform Jacobian and Mach weights."""

@@ -37,6 +37,7 @@ from .inputs import (
     check_density,
     check_mach,
 )
+from .moment import MOMENT_TERMS, moment_term_partials, moment_terms
 from .polar import Polar, _fit, _polar_partials, _split_partials
 
 __all__ = ["LatticeEngine"]
@@ -255,7 +256,8 @@ class LatticeEngine:
         """Polar values and their exact partials (optvl adjoint at each sample).
 
         Adjoint solves for CLff, CDff and (with ``moments``) Cm at each angle with non-zero
-        circulation (two with the default angles), chained analytically through the fits.
+        circulation (two with the default angles), and the near-field CL at the largest angle,
+        chained analytically through the fits.
         Parameters, return and exceptions as :meth:`solve`, with :attr:`Polar.partials`
         filled, including the Mach derivative. ``moments=False`` differentiates the drag
         terms (CDmin, k, CLminD) only: the adjoint's cost is linear in the number of
@@ -310,36 +312,42 @@ class LatticeEngine:
                 self._cache.move_to_end((*key, level))
                 return hit
         funcs = _FUNCS if derivatives == 2 else _FUNCS[:2]
+        # The near-field moment polar reads the near-field lift at the largest angle only.
+        lift_sample = max(range(len(self._alphas)), key=lambda i: abs(self._alphas[i]))
 
         n = len(self._alphas)
-        cl, cd, cm = np.empty(n), np.empty(n), np.empty(n)
-        grads = {f: np.zeros((n, _N_IN)) for f in _FUNCS}
+        cl, cd, cm, cl_near = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+        grads = {f: np.zeros((n, _N_IN)) for f in (*_FUNCS, "CL")}
         with self._session(wing, mach, nchord, nspan) as slot:
             for i, alpha in enumerate(self._alphas):
                 forces = self._run(slot, alpha)
-                cl[i], cd[i], cm[i] = forces["CLff"], forces["CDff"], forces["Cm"]
+                cl[i], cd[i], cm[i], cl_near[i] = forces["CLff"], forces["CDff"], forces["Cm"], forces["CL"]
                 # Sections are flat plates at zero incidence and no input twists them, so
                 # the freestream lies in every panel at alpha = 0: circulation vanishes for
                 # every geometry and Mach, and so do the gradients. Saves 3 of 9 adjoints.
                 trivial = all(float(forces[k]) == 0.0 for k in ("CL", "CLff", "CDff", "Cm"))
                 if derivatives and not trivial:
-                    sens = slot.solver.execute_run_sensitivities(list(funcs))
-                    for func in funcs:
+                    asked = (*funcs, "CL") if derivatives == 2 and i == lift_sample else funcs
+                    sens = slot.solver.execute_run_sensitivities(list(asked))
+                    for func in asked:
                         grads[func][i] = self._flatten(sens[func])
             if derivatives:
                 # With iysym=1 an adjoint call leaves CL reading half until the next
                 # solve; re-solve so the solver's state is consistent for later users.
                 self._run(slot, self._alphas[-1])
-                for func in funcs:
+                for func in (*funcs, "CL") if derivatives == 2 else funcs:
                     self._require_finite(slot, f"d{func}", grads[func])
 
         coef, vinv, mline, amat, ninv = _fit(cl, cd, cm)
         a, b, c = coef
+        near = moment_terms(self._alphas, cl_near, cl, cm)
         partials = None
         if derivatives:
             jac = _polar_partials(cl, coef, vinv, mline, amat, ninv, cm, grads["CLff"], grads["CDff"], grads["Cm"])
+            if derivatives == 2:
+                jac = np.vstack([jac, moment_term_partials(self._alphas, grads["CL"], grads["CLff"], grads["Cm"])])
             partials = _split_partials(jac if derivatives == 2 else jac[:3])
-        for arr in (cl, cd, cm):
+        for arr in (cl, cd, cm, cl_near):
             arr.setflags(write=False)
         polar = Polar(
             mach=mach,
@@ -348,10 +356,12 @@ class LatticeEngine:
             CLminD=float(-b / (2.0 * c)),
             Cm0=float(mline[0]),
             dCm_dCL=float(mline[1]),
+            **{name: float(value) for name, value in zip(MOMENT_TERMS, near, strict=True)},
             alphas_deg=self._alphas,
             CL=cl,
             CD=cd,
             Cm=cm,
+            CL_near=cl_near,
             nchord=nchord,
             nspan=nspan,
             partials=partials,

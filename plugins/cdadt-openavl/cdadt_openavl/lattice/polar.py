@@ -2,7 +2,8 @@
 """The result of a lattice solve: the drag and moment polar of one wing at one Mach number.
 
 The three samples of a solve are fitted here (an exact quadratic CD(CL), a least-squares line
-Cm(CL)), and the samples' adjoint gradients are chained through the fits in closed form.
+Cm(CL), and the exact near-field moment polar of :mod:`~cdadt_openavl.lattice.moment`), and the
+samples' adjoint gradients are chained through the fits in closed form.
 """
 
 from __future__ import annotations
@@ -16,11 +17,12 @@ import numpy as np
 
 from .errors import LatticeError
 from .inputs import INPUT_NAMES
+from .moment import MOMENT_TERMS, moment_at_lift
 
 __all__ = ["OUTPUT_NAMES", "Polar"]
 
 #: Polar coefficients that carry derivatives.
-OUTPUT_NAMES = ("CDmin", "k", "CLminD", "Cm0", "dCm_dCL")
+OUTPUT_NAMES = ("CDmin", "k", "CLminD", "Cm0", "dCm_dCL", *MOMENT_TERMS)
 
 # --------------------------------------------------------------------------- result
 
@@ -39,10 +41,16 @@ class Polar:
         Least-squares line ``Cm = Cm0 + dCm_dCL * CL`` through the three samples
         (Cm about ``XYZref``, body axes). Not exact: the near-field moment carries
         ``sin(alpha) cos(alpha)`` terms, ~1e-3 off the line over 0-8 deg.
+    lift_slope, lift_cubic, moment_sine, moment_square : float
+        The near-field moment polar (:mod:`~cdadt_openavl.lattice.moment`): ``CLff = b s``,
+        ``CL = b s + d s**3``, ``Cm = P s c + Q s**2`` in ``s, c = sin, cos(alpha)``. Exact
+        for a planar wing (``zles`` all equal), whatever ``XYZref``.
     alphas_deg : tuple of float
         Angles of attack of the samples.
     CL, CD, Cm : numpy.ndarray, shape (3,)
         Raw samples (CLff, CDff, Cm) at ``alphas_deg``.
+    CL_near : numpy.ndarray, shape (3,)
+        Raw near-field lift at ``alphas_deg``.
     nchord, nspan : int
         Lattice density used.
     partials : dict or None
@@ -58,10 +66,15 @@ class Polar:
     CLminD: float
     Cm0: float
     dCm_dCL: float
+    lift_slope: float
+    lift_cubic: float
+    moment_sine: float
+    moment_square: float
     alphas_deg: tuple[float, ...]
     CL: np.ndarray
     CD: np.ndarray
     Cm: np.ndarray
+    CL_near: np.ndarray
     nchord: int
     nspan: int
     partials: Mapping[str, Mapping[str, Any]] | None = None
@@ -71,8 +84,14 @@ class Polar:
         return self.CDmin + self.k * (np.asarray(cl, dtype=float) - self.CLminD) ** 2
 
     def moment(self, cl: Any) -> np.ndarray:
-        """Pitching-moment coefficient about ``XYZref`` at lift coefficient(s) ``cl``."""
+        """Pitching-moment coefficient about ``XYZref`` at lift coefficient(s) ``cl``, by the line."""
         return self.Cm0 + self.dCm_dCL * np.asarray(cl, dtype=float)
+
+    def near_field_moment(self, cl: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Return Cm about ``XYZref`` and dCm/dCL at near-field lift coefficient(s) ``cl``, exactly."""
+        terms = {name: getattr(self, name) for name in MOMENT_TERMS}
+        cm, slope, _ = moment_at_lift(np.atleast_1d(np.asarray(cl, dtype=float)), terms)
+        return cm, slope
 
 
 def _fit(cl: np.ndarray, cd: np.ndarray, cm: np.ndarray) -> tuple[np.ndarray, ...]:
