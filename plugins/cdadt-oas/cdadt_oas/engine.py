@@ -4,7 +4,11 @@
 :class:`~openaerostruct.aerodynamics.aero_groups.AeroPoint` (aero only: no structure), set up
 once for one mesh size and then solved again and again with new mesh coordinates, angle of
 attack and Mach number. Its derivatives are OpenAeroStruct's own analytic partials, assembled by
-``compute_totals`` (reverse mode: two outputs, CL and CD, against every mesh coordinate).
+``compute_totals`` (reverse mode: two outputs, CL and CD, against every mesh coordinate; with
+moments a third, the pitching-moment coefficient about the moment reference, against the mesh
+and that point). The moment is read from OpenAeroStruct's ``CM``, not its dimensional ``M``:
+in OpenAeroStruct 2.12 ``MomentCoefficient.compute_partials`` adds the partials of ``M`` to the
+previous linearization's instead of replacing them, so they are right only the first time.
 
 :class:`AeroEngine` keeps one solver per mesh size and analysis kind; it is what a workspace
 owns. Nothing here is module-level state.
@@ -28,6 +32,9 @@ _SURFACE = "wing"
 _MESH = "mesh"
 _CL = "aero.CL"
 _CD = "aero.CD"
+_MOMENT = "aero.CM"  # OpenAeroStruct's moment coefficients about ``cg``: roll, pitch, yaw
+_PITCH = "pitch.moment"
+_REFERENCE = "cg"
 
 
 class EngineError(Exception):
@@ -45,12 +52,21 @@ class SampleSolution:
     dCL_dmesh, dCD_dmesh : numpy.ndarray or None
         Shape ``(n, mesh.size)``: their derivatives with respect to the flattened mesh, or
         ``None`` when solved for values only.
+    CM : numpy.ndarray or None
+        Shape ``(n,)``: OpenAeroStruct's pitching-moment coefficient of the whole wing about the
+        moment reference, positive nose-up, made dimensionless by its own estimate of the mean
+        aerodynamic chord (:func:`cdadt_oas.mesh.moment_reference` states it).
+    dCM_dmesh, dCM_dreference : numpy.ndarray or None
+        Shapes ``(n, mesh.size)`` and ``(n, 3)``: its derivatives, when solved with moments.
     """
 
     CL: np.ndarray
     CD: np.ndarray
     dCL_dmesh: np.ndarray | None = None
     dCD_dmesh: np.ndarray | None = None
+    CM: np.ndarray | None = None
+    dCM_dmesh: np.ndarray | None = None
+    dCM_dreference: np.ndarray | None = None
 
 
 def _surface(mesh: np.ndarray) -> dict:
@@ -68,6 +84,26 @@ def _surface(mesh: np.ndarray) -> dict:
         "with_viscous": False,
         "with_wave": False,
     }
+
+
+def _pitch_component() -> object:
+    """Return the component picking the pitch entry; made here, where OpenMDAO is imported lazily."""
+    import openmdao.api as om
+
+    class PitchingMoment(om.ExplicitComponent):
+        """The pitch entry of OpenAeroStruct's moment coefficients, so that its adjoint is one solve, not three."""
+
+        def setup(self) -> None:
+            """Declare the moment vector in, its pitch entry out, and the one constant partial."""
+            self.add_input("CM", np.zeros(3))
+            self.add_output("moment", 0.0)
+            self.declare_partials("moment", "CM", rows=[0], cols=[1], val=1.0)
+
+        def compute(self, inputs: object, outputs: object) -> None:
+            """Copy the pitch entry."""
+            outputs["moment"] = inputs["CM"][1]
+
+    return PitchingMoment()
 
 
 class AeroSolver:
@@ -107,6 +143,8 @@ class AeroSolver:
             AeroPoint(surfaces=[_surface(placeholder)], compressible=compressible),
             promotes_inputs=["alpha", "Mach_number", "v", "rho", "re", "cg"],
         )
+        problem.model.add_subsystem("pitch", _pitch_component())
+        problem.model.connect(_MOMENT, "pitch.CM")
         # The mesh is the analysis's input twice: its geometry and the lattice it solves on.
         problem.model.connect(_MESH, [f"aero.{_SURFACE}.def_mesh", f"aero.aero_states.{_SURFACE}_def_mesh"])
         with warnings.catch_warnings():
@@ -115,8 +153,20 @@ class AeroSolver:
             problem.final_setup()
         self._problem = problem
 
-    def solve(self, mesh: np.ndarray, mach: float, alphas_deg: tuple[float, ...], derivatives: bool) -> SampleSolution:
-        """Return CL and CD of ``mesh`` at each angle (and their mesh derivatives if asked).
+    def solve(
+        self,
+        mesh: np.ndarray,
+        mach: float,
+        alphas_deg: tuple[float, ...],
+        derivatives: bool,
+        reference: np.ndarray | None = None,
+        moments: bool = False,
+    ) -> SampleSolution:
+        """Return CL, CD and CM of ``mesh`` at each angle (and derivatives if asked).
+
+        ``reference`` is the moment reference point (default the origin, the root's leading
+        edge); ``moments`` (with ``derivatives``) also differentiates the moment, one adjoint
+        more per angle. CL and CD and their derivatives do not depend on either.
 
         Raises
         ------
@@ -124,24 +174,43 @@ class AeroSolver:
             If OpenAeroStruct returns a non-finite coefficient or derivative.
         """
         problem = self._problem
+        moments = moments and derivatives
         problem.set_val(_MESH, mesh, units="m")
         problem.set_val("Mach_number", mach)
-        cl, cd = np.empty(len(alphas_deg)), np.empty(len(alphas_deg))
-        dcl = np.empty((len(alphas_deg), mesh.size)) if derivatives else None
-        dcd = np.empty((len(alphas_deg), mesh.size)) if derivatives else None
+        problem.set_val(_REFERENCE, np.zeros(3) if reference is None else reference, units="m")
+        count = len(alphas_deg)
+        cl, cd, moment = np.empty(count), np.empty(count), np.empty(count)
+        dcl = np.empty((count, mesh.size)) if derivatives else None
+        dcd = np.empty((count, mesh.size)) if derivatives else None
+        dmoment = np.empty((count, mesh.size)) if moments else None
+        dreference = np.empty((count, 3)) if moments else None
+        outputs = [_CL, _CD, _PITCH] if moments else [_CL, _CD]
+        inputs = [_MESH, _REFERENCE] if moments else [_MESH]
         for i, alpha in enumerate(alphas_deg):
             problem.set_val("alpha", alpha, units="deg")
             problem.run_model()
             cl[i] = problem.get_val(_CL).item()
             cd[i] = problem.get_val(_CD).item()
+            moment[i] = problem.get_val(_PITCH).item()
             if derivatives:
-                totals = problem.compute_totals(of=[_CL, _CD], wrt=[_MESH], return_format="flat_dict")
+                totals = problem.compute_totals(of=outputs, wrt=inputs, return_format="flat_dict")
                 dcl[i] = np.ravel(totals[_CL, _MESH])
                 dcd[i] = np.ravel(totals[_CD, _MESH])
-        for name, values in (("CL", cl), ("CD", cd), ("dCL/dmesh", dcl), ("dCD/dmesh", dcd)):
+                if moments:
+                    dmoment[i] = np.ravel(totals[_PITCH, _MESH])
+                    dreference[i] = np.ravel(totals[_PITCH, _REFERENCE])
+        for name, values in (
+            ("CL", cl),
+            ("CD", cd),
+            ("CM", moment),
+            ("dCL/dmesh", dcl),
+            ("dCD/dmesh", dcd),
+            ("dCM/dmesh", dmoment),
+            ("dCM/dreference", dreference),
+        ):
             if values is not None and not np.all(np.isfinite(values)):
                 raise EngineError(f"OpenAeroStruct returned a non-finite {name} at Mach {mach:g}")
-        return SampleSolution(cl, cd, dcl, dcd)
+        return SampleSolution(cl, cd, dcl, dcd, moment, dmoment, dreference)
 
 
 class WaveSolver:

@@ -11,6 +11,15 @@ problem (:mod:`cdadt_oas.engine`) with respect to every mesh coordinate, chained
 mesh's Jacobian in (area, AR, sweep, taper) (:func:`cdadt_oas.mesh.mesh_jacobian`, ``jax.jacfwd``
 of :meth:`~cdadt.models.TrapezoidalPlanform.geometry`) and through the polar fit and the Mach
 spline in closed form. No finite differences.
+
+The pitching moment is OpenAeroStruct's ``CM`` of the wing about the quarter chord of the mean
+aerodynamic chord (its ``cg`` input), rescaled from its strip-wise estimate of that chord to the
+planform's (0.1 % apart on the B738 wing at 4 x 12; :func:`cdadt_oas.mesh.moment_reference`),
+met at the mission's CL by the odd moment polar of the same solves
+(:func:`cdadt_oas.polar.odd_polar`), plus the camber moment of the option ``section_cm0``
+(:func:`cdadt.models.section_moment.wing_zero_lift_moment`). Its derivatives come from the
+nested problem's ``compute_totals`` of ``CM`` with respect to the mesh and the reference point,
+asked for only by :meth:`OpenAeroStructLoads.moment_gradients`.
 """
 
 from __future__ import annotations
@@ -26,10 +35,11 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from cdadt.models import AeroCoefficients, AerodynamicLoads, FlightCondition, LoadsError, Planform, TrapezoidalPlanform
-from cdadt.models.validation import finite_vector, per_point
+from cdadt.models.section_moment import wing_zero_lift_moment
+from cdadt.models.validation import finite_float, finite_vector, per_point
 from cdadt_oas.engine import AeroEngine, EngineError
-from cdadt_oas.mesh import SPACINGS, mesh_jacobian, wing_mesh
-from cdadt_oas.polar import MachSpline, even_polar, even_polar_sensitivity
+from cdadt_oas.mesh import SPACINGS, mesh_jacobian, moment_reference, reference_jacobian, wing_mesh
+from cdadt_oas.polar import MachSpline, even_polar, even_polar_sensitivity, odd_polar, odd_polar_sensitivity
 
 __all__ = ["ALPHAS_DEG", "MACH_MAX", "MAX_PANELS", "OASWorkspace", "OpenAeroStructLoads"]
 
@@ -67,11 +77,19 @@ class SolvedPlanform:
         ``[sample, angle, planform]``: ``dCD_j - p'(s_j) 2 CL_j dCL_j`` with respect to (area,
         AR, sweep, taper), the combination the polar's derivative needs (see
         :func:`~cdadt_oas.polar.even_polar_sensitivity`); ``None`` when solved for values only.
+    Cm : numpy.ndarray or None
+        ``[sample, angle]``: the pitching moment about the quarter chord of the mean aerodynamic
+        chord.
+    moment_gradients : numpy.ndarray or None
+        ``[sample, angle, planform]``: the moment polar's combination (see
+        :func:`~cdadt_oas.polar.odd_polar_sensitivity`); ``None`` unless solved with moments.
     """
 
     CL: np.ndarray
     CD: np.ndarray
     gradients: np.ndarray | None
+    Cm: np.ndarray | None = None
+    moment_gradients: np.ndarray | None = None
 
 
 class OASWorkspace:
@@ -106,24 +124,37 @@ class OASWorkspace:
             spline = self._splines[samples] = MachSpline(samples)
         return spline
 
-    def solved(self, planform: TrapezoidalPlanform, options: Mapping[str, Any], derivatives: bool) -> SolvedPlanform:
-        """Return (solving if needed) the planform's solutions at every Mach sample of ``options``."""
+    def solved(
+        self, planform: TrapezoidalPlanform, options: Mapping[str, Any], derivatives: bool, moments: bool = False
+    ) -> SolvedPlanform:
+        """Return (solving if needed) the planform's solutions at every Mach sample of ``options``.
+
+        ``moments`` (with ``derivatives``) also differentiates the pitching moment: one adjoint
+        more per angle and Mach sample than the drag's two.
+        """
         chordwise, spanwise = options["chordwise_panels"], options["spanwise_panels"]
         machs = _solved_machs(options)
         key = (planform.key, chordwise, spanwise, options["spacing"], options["compressible"], machs)
+        moments = moments and derivatives
         hit = self._planforms.get(key)
-        if hit is not None and (hit.gradients is not None or not derivatives):
+        if (
+            hit is not None
+            and (hit.gradients is not None or not derivatives)
+            and (hit.moment_gradients is not None or not moments)
+        ):
             self._planforms.move_to_end(key)
             return hit
         mesh = wing_mesh(*planform.key, chordwise, spanwise, options["spacing"])
+        reference = moment_reference(*planform.key, spanwise, options["spacing"])
         solver = self.engine.solver(mesh.shape, options["compressible"])
-        solutions = [solver.solve(mesh, mach, ALPHAS_DEG, derivatives) for mach in machs]
+        solutions = [solver.solve(mesh, mach, ALPHAS_DEG, derivatives, reference[:3], moments) for mach in machs]
         self.solves += len(machs) * len(ALPHAS_DEG)
         cl = np.array([solution.CL for solution in solutions])
         cd = np.array([solution.CD for solution in solutions])
+        cm = np.array([solution.CM for solution in solutions]) * reference[3]
         if not np.all(np.diff(np.concatenate([np.zeros((len(machs), 1)), cl], axis=1), axis=1) > 0.0):
             raise LoadsError(f"lift does not rise with incidence on this wing: CL = {cl.tolist()} at {ALPHAS_DEG} deg")
-        gradients = None
+        gradients = moment_gradients = None
         if derivatives:
             jacobian = mesh_jacobian(planform, chordwise, spanwise, options["spacing"])
             gradients = np.empty((len(machs), len(ALPHAS_DEG), len(_PLANFORM_NAMES)))
@@ -132,13 +163,41 @@ class OASWorkspace:
                 combined = solution.dCD_dmesh - node_slope[:, None] * solution.dCL_dmesh
                 gradients[m] = combined @ jacobian
             gradients.setflags(write=False)
-        for array in (cl, cd):
+        if moments:
+            moment_gradients = self._moment_gradients(planform, options, solutions, jacobian, cl, cm)
+        for array in (cl, cd, cm):
             array.setflags(write=False)
-        entry = self._planforms[key] = SolvedPlanform(cl, cd, gradients)
+        entry = self._planforms[key] = SolvedPlanform(cl, cd, gradients, cm, moment_gradients)
         self._planforms.move_to_end(key)
         while len(self._planforms) > self._planforms_kept:
             self._planforms.popitem(last=False)
         return entry
+
+    @staticmethod
+    def _moment_gradients(
+        planform: TrapezoidalPlanform,
+        options: Mapping[str, Any],
+        solutions: list,
+        jacobian: np.ndarray,
+        cl: np.ndarray,
+        cm: np.ndarray,
+    ) -> np.ndarray:
+        """Return ``[sample, angle, planform]``: the odd moment polar's combination of dCm and dCL.
+
+        ``Cm_j = ratio CM_j``, so dCm_j is the ratio times CM's mesh and reference-point
+        derivatives chained through their Jacobians, plus CM_j times the ratio's.
+        """
+        ratio = moment_reference(*planform.key, options["spanwise_panels"], options["spacing"])[3]
+        reference = reference_jacobian(planform, options["spanwise_panels"], options["spacing"])
+        chained = np.empty((len(solutions), len(ALPHAS_DEG), len(_PLANFORM_NAMES)))
+        for m, solution in enumerate(solutions):
+            d_coefficient = solution.dCM_dmesh @ jacobian + solution.dCM_dreference @ reference[:3]
+            d_cm = ratio * d_coefficient + (cm[m] / ratio)[:, None] * reference[3][None, :]
+            d_cl = solution.dCL_dmesh @ jacobian
+            _, per_moment, per_lift = odd_polar_sensitivity(cl[m], cm[m], cl[m])
+            chained[m] = per_moment[:, None] * d_cm - per_lift[:, None] * d_cl
+        chained.setflags(write=False)
+        return chained
 
 
 def _solved_machs(options: Mapping[str, Any]) -> tuple[float, ...]:
@@ -175,12 +234,18 @@ class OpenAeroStructLoads(AerodynamicLoads):
         counted twice; it makes the drag move with Mach even when incompressible.
     thickness_to_chord : float
         Streamwise thickness of every panel strip, for the wave drag only. Default 0.12.
+    section_cm0 : float
+        The airfoil's zero-lift moment about its quarter chord, positive nose-up. Default 0: the
+        flat mesh carries none. Added to Cm as the wing's, by
+        :func:`~cdadt.models.section_moment.wing_zero_lift_moment`.
     """
 
     model_name: ClassVar[str] = "openaerostruct"
     DRAG_DEPENDS_ON: ClassVar[tuple[str, ...]] = ("CL", "CD0", "AR", "sweep", "taper", "mach")
     """Not ``e`` (the lattice computes its own) and not ``area`` (the coefficients are
     scale-invariant); ``mach`` only with Prandtl-Glauert or wave drag, set per configuration."""
+    MOMENT_DEPENDS_ON: ClassVar[tuple[str, ...]] = ("CL", "AR", "sweep", "taper", "mach")
+    """The drag's names but CD0; ``mach`` only with Prandtl-Glauert (wave drag has no moment)."""
     OPTIONS: ClassVar[Mapping[str, Any]] = {
         "chordwise_panels": 4,
         "spanwise_panels": 12,
@@ -189,6 +254,7 @@ class OpenAeroStructLoads(AerodynamicLoads):
         "mach_samples": (0.0, 0.3, 0.5, 0.65, 0.75, 0.82, 0.9),
         "with_wave": False,
         "thickness_to_chord": 0.12,
+        "section_cm0": 0.0,
     }
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
@@ -197,6 +263,8 @@ class OpenAeroStructLoads(AerodynamicLoads):
         shape = ("CL", "CD0", *_SHAPE_NAMES)
         moves_with_mach = cls.options["compressible"] or cls.options["with_wave"]
         cls.DRAG_DEPENDS_ON = (*shape, "mach") if moves_with_mach else shape
+        moment = ("CL", *_SHAPE_NAMES)
+        cls.MOMENT_DEPENDS_ON = (*moment, "mach") if cls.options["compressible"] else moment
 
     def __init__(self, zero_lift_drag: ArrayLike, workspace: OASWorkspace) -> None:
         self._zero_lift_drag = finite_vector("zero_lift_drag", zero_lift_drag, LoadsError)
@@ -223,6 +291,7 @@ class OpenAeroStructLoads(AerodynamicLoads):
             raise LoadsError(f"{name}: mach_samples must lie in [0, {MACH_MAX}], got {samples}")
         if not 0.0 < options["thickness_to_chord"] < 0.5:
             raise LoadsError(f"{name}: thickness_to_chord must be in (0, 0.5), got {options['thickness_to_chord']}")
+        finite_float(f"{name}: option section_cm0", options["section_cm0"], LoadsError)
 
     @classmethod
     def new_workspace(cls) -> OASWorkspace:
@@ -264,7 +333,7 @@ class OpenAeroStructLoads(AerodynamicLoads):
 
     # -- evaluation ------------------------------------------------------------------------
 
-    def _solved(self, planform: Planform, derivatives: bool) -> SolvedPlanform:
+    def _solved(self, planform: Planform, derivatives: bool, moments: bool = False) -> SolvedPlanform:
         if not isinstance(planform, TrapezoidalPlanform):
             raise LoadsError(f"{self.model_name} builds its mesh from a TrapezoidalPlanform, got {planform!r}")
         g = TrapezoidalPlanform.geometry(*planform.key)
@@ -272,7 +341,7 @@ class OpenAeroStructLoads(AerodynamicLoads):
         if abs(sweep) > _SWEEP_MAX_DEG:
             raise LoadsError(f"{self.model_name}: leading-edge sweep {sweep:.2f} deg exceeds +-{_SWEEP_MAX_DEG} deg")
         try:
-            return self._workspace.solved(planform, self.options, derivatives)
+            return self._workspace.solved(planform, self.options, derivatives, moments)
         except EngineError as exc:
             raise LoadsError(f"{self.model_name}: {exc}") from None
 
@@ -296,17 +365,47 @@ class OpenAeroStructLoads(AerodynamicLoads):
         return per_point("zero_lift_drag", self._zero_lift_drag, len(condition), LoadsError)
 
     def coefficients(self, condition: FlightCondition, planform: Planform) -> AeroCoefficients:
-        """Return CL as asked and CD with CD0 added; OpenAeroStruct's moments are not reported."""
+        """Return CL as asked, CD with CD0 added and Cm about the quarter MAC; no lateral loads."""
         cd0 = self._cd0(condition)
         weights, _ = self._weights(condition)
         solved = self._solved(planform, derivatives=False)
         cl = condition.CL
         induced = np.zeros(len(cl))
+        moment = np.zeros(len(cl))
         for m in range(len(solved.CL)):
             induced += weights[:, m] * even_polar(solved.CL[m], solved.CD[m], cl)[0]
+            moment += weights[:, m] * odd_polar(solved.CL[m], solved.Cm[m], cl)[0]
         if self.options["with_wave"]:
             induced += self._wave(condition, planform, derivatives=False)[0]
-        return AeroCoefficients(CL=cl, CD=cd0 + induced)
+        camber, _, _ = wing_zero_lift_moment(self.options["section_cm0"], planform.aspect_ratio, planform.sweep)
+        return AeroCoefficients(CL=cl, CD=cd0 + induced, Cm=moment + camber)
+
+    def moment_gradients(self, condition: FlightCondition, planform: Planform) -> dict[str, np.ndarray]:
+        """Return the exact derivatives of Cm: OpenAeroStruct's partials, the Jacobians, the fit and spline."""
+        self._cd0(condition)
+        weights, d_weights = self._weights(condition)
+        solved = self._solved(planform, derivatives=True, moments=True)
+        cl = condition.CL
+        d_cl = np.zeros(len(cl))
+        d_mach = np.zeros(len(cl))
+        d_planform = np.zeros((len(cl), len(_PLANFORM_NAMES)))
+        for m in range(len(solved.CL)):
+            moment, slope = odd_polar(solved.CL[m], solved.Cm[m], cl)
+            basis, _, _ = odd_polar_sensitivity(solved.CL[m], solved.Cm[m], cl)
+            d_cl += weights[:, m] * slope
+            d_mach += d_weights[:, m] * moment
+            d_planform += weights[:, m, None] * (basis @ solved.moment_gradients[m])
+        _, per_ar, per_degree = wing_zero_lift_moment(
+            self.options["section_cm0"], planform.aspect_ratio, planform.sweep
+        )
+        camber = {"AR": per_ar, "sweep": per_degree, "taper": 0.0}
+        gradients = {"CL": d_cl}
+        for column, name in enumerate(_PLANFORM_NAMES):
+            if name in _SHAPE_NAMES:
+                gradients[name] = d_planform[:, column] + camber[name]
+        if "mach" in self.MOMENT_DEPENDS_ON:
+            gradients["mach"] = d_mach
+        return gradients
 
     def _wave(self, condition: FlightCondition, planform: TrapezoidalPlanform, derivatives: bool) -> tuple:
         """OpenAeroStruct's wave drag at every point, and its derivatives (CL, Mach, planform) if asked."""

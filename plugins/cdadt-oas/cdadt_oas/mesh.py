@@ -16,7 +16,7 @@ import numpy as np
 
 from cdadt.models import TrapezoidalPlanform
 
-__all__ = ["SPACINGS", "mesh_jacobian", "spanwise_stations", "wing_mesh"]
+__all__ = ["SPACINGS", "mesh_jacobian", "moment_reference", "reference_jacobian", "spanwise_stations", "wing_mesh"]
 
 SPACINGS = ("cosine", "uniform")
 """Spanwise spacing of the mesh lines: ``cosine`` clusters them at the root and the tip of the
@@ -70,3 +70,39 @@ def mesh_jacobian(planform: TrapezoidalPlanform, chordwise: int, spanwise: int, 
     with enable_x64():
         jacobian = jax.jacfwd(mesh_of)(np.asarray(planform.key, dtype=np.float64))
         return np.asarray(jacobian, dtype=float).reshape(-1, 4)
+
+
+def moment_reference(
+    area: Any, aspect_ratio: Any, sweep: Any, taper: Any, spanwise: int, spacing: str, arrays: Any = np
+) -> Any:
+    r"""Return the moment reference and OpenAeroStruct's chord over the planform's: ``[x, y, z, ratio]``.
+
+    The point is the quarter chord of the mean aerodynamic chord, in the mesh's frame (the root's
+    leading edge at the origin). OpenAeroStruct divides its ``CM`` by its own estimate of the
+    mean aerodynamic chord, :math:`\sum_k \bar c_k^2\, w_k / S` over the mesh's strips (mean
+    chord :math:`\bar c_k`, width :math:`w_k`); ``ratio`` is that over the planform's, which
+    turns its ``CM`` into the planform's Cm. Written against ``arrays`` so that ``jax.jacfwd``
+    differentiates it.
+    """
+    g = TrapezoidalPlanform.geometry(area, aspect_ratio, sweep, taper, arrays=arrays)
+    eta = spanwise_stations(spanwise, spacing)
+    chord = g["root_chord"] + (g["tip_chord"] - g["root_chord"]) * eta
+    strip_chord = 0.5 * (chord[1:] + chord[:-1])
+    widths = g["semi_span"] * np.abs(np.diff(eta))
+    estimate = 2.0 * arrays.sum(strip_chord**2 * widths) / area
+    zero = 0.0 * g["span"]
+    quarter = g["mac_leading_edge"] + 0.25 * g["mean_aerodynamic_chord"]
+    return arrays.stack([quarter, zero, zero, estimate / g["mean_aerodynamic_chord"]])
+
+
+def reference_jacobian(planform: TrapezoidalPlanform, spanwise: int, spacing: str) -> np.ndarray:
+    """Return d(:func:`moment_reference`)/d(area, AR, sweep, taper), shape ``(4, 4)``, by ``jax.jacfwd``."""
+    import jax
+    import jax.numpy as jnp
+    from jax.experimental import enable_x64
+
+    def reference_of(numbers: Any) -> Any:
+        return moment_reference(numbers[0], numbers[1], numbers[2], numbers[3], spanwise, spacing, arrays=jnp)
+
+    with enable_x64():
+        return np.asarray(jax.jacfwd(reference_of)(np.asarray(planform.key, dtype=np.float64)), dtype=float)

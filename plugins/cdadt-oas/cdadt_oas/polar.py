@@ -13,6 +13,16 @@ node :math:`s_j` changes the interpolant by :math:`-p'(s_j) L_j`). OpenAeroStruc
 CD is not exactly a polynomial in CL (its wake turns with the freestream); with three samples
 the fit is within 2e-7 relative of the solved drag from 1 to 14 deg (see the tests).
 
+The pitching moment of the flat mesh is an odd function of :math:`C_L`, so :math:`C_m / C_L`
+is even; the moment polar is :math:`C_L` times the polynomial in :math:`s` through the samples'
+:math:`C_{m,j} / C_{L,j}` (no origin: its value there, the zero-lift limit of the moment arm, is
+what the samples fix),
+
+.. math:: C_m(C_L) = C_L \sum_j \frac{C_{m,j}}{C_{L,j}}\, \ell_j(C_L^2),
+
+with :math:`\ell_j` the Lagrange basis on the samples alone. With three samples it is within
+4e-7 of the largest solved moment from 2 to 10 deg on the B738 wing (see the tests).
+
 Between Mach samples the polars are combined with a natural cubic spline in the
 Prandtl-Glauert factor :math:`1/\sqrt{1 - M^2}`, the variable the compressible lattice depends
 on; the weights are linear in the sample values, so values and planform derivatives are
@@ -25,7 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["MachSpline", "even_polar", "even_polar_sensitivity"]
+__all__ = ["MachSpline", "even_polar", "even_polar_sensitivity", "odd_polar", "odd_polar_sensitivity"]
 
 
 def _basis(nodes: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -76,6 +86,49 @@ def even_polar_sensitivity(cl_samples: np.ndarray, cd_samples: np.ndarray, cl: n
     _, node_basis_slope = _basis(nodes, nodes)
     node_slope = (node_basis_slope @ cd_samples) * 2.0 * cl_samples
     return basis, node_slope
+
+
+def _lagrange(nodes: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Lagrange basis on ``nodes`` alone, and its slope: each of shape ``(len(s), len(nodes))``."""
+    n = len(nodes)
+    basis = np.empty((len(s), n))
+    slope = np.empty((len(s), n))
+    for j in range(n):
+        others = np.delete(nodes, j)
+        denominator = np.prod(nodes[j] - others)
+        factors = s[:, None] - others[None, :]
+        basis[:, j] = np.prod(factors, axis=1) / denominator
+        total = np.zeros(len(s))
+        for leave in range(len(others)):
+            total += np.prod(np.delete(factors, leave, axis=1), axis=1)
+        slope[:, j] = total / denominator
+    return basis, slope
+
+
+def odd_polar(cl_samples: np.ndarray, cm_samples: np.ndarray, cl: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Return Cm and dCm/dCL at ``cl`` from the odd moment polar through the samples."""
+    ratio = cm_samples / cl_samples
+    basis, slope = _lagrange(cl_samples**2, cl * cl)
+    arm = basis @ ratio
+    return cl * arm, arm + 2.0 * cl * cl * (slope @ ratio)
+
+
+def odd_polar_sensitivity(
+    cl_samples: np.ndarray, cm_samples: np.ndarray, cl: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    r"""Return the linear maps from sample changes to Cm changes at ``cl``.
+
+    ``dCm(cl) = basis @ (per_moment * dCm_j - per_lift * dCL_j)``: returns ``(basis,
+    per_moment, per_lift)``, shapes ``(points, n)``, ``(n,)`` and ``(n,)``. Moving a node
+    :math:`s_j` moves the interpolant by :math:`-p'(s_j)\,\ell_j`, as for the drag.
+    """
+    nodes = cl_samples**2
+    ratio = cm_samples / cl_samples
+    basis, _ = _lagrange(nodes, cl * cl)
+    _, node_slope = _lagrange(nodes, nodes)
+    per_moment = 1.0 / cl_samples
+    per_lift = cm_samples / cl_samples**2 + 2.0 * cl_samples * (node_slope @ ratio)
+    return cl[:, None] * basis, per_moment, per_lift
 
 
 @dataclass(frozen=True)
