@@ -2,9 +2,12 @@
 
 A model author's first question is how their model compares with the shipped ones. Each model
 is built on one wing with ``CD0 = 0``, so the drag shown is the lift-dependent part, and the
-span efficiency is ``e = CL^2 / (pi AR CD)``. Only :mod:`cdadt.models`, :mod:`cdadt.plugins`
-and :mod:`cdadt.cases` are used: no OpenMDAO, no mission. Exit status: 0 when every model
-evaluated, 1 otherwise (the others are still shown).
+span efficiency is ``e = CL^2 / (pi AR CD)``. With ``--json`` each model that offers moment
+gradients also reports its aerodynamic centre at every CL, ``0.25 - dCm/dCL`` mean aerodynamic
+chords aft of the chord's leading edge: the model's local derivative there, not a line through
+its moments. Only :mod:`cdadt.models`, :mod:`cdadt.plugins` and :mod:`cdadt.cases` are used: no
+OpenMDAO, no mission. Exit status: 0 when every model evaluated, 1 otherwise (the others are
+still shown).
 """
 
 from __future__ import annotations
@@ -80,7 +83,9 @@ def run(args: argparse.Namespace) -> int:
     names = list(dict.fromkeys(args.models)) or [r.model_name for r in installed_models() if r.status == "ok"]
     if not names:
         raise ValueError("no loads models are installed (pip install cdadt-polar, for one)")
-    results = {name: _evaluate(get_model(name), planform, condition, span_efficiency) for name in names}
+    results = {
+        name: _evaluate(get_model(name), planform, condition, span_efficiency, centre=args.json) for name in names
+    }
 
     if args.json:
         print(json.dumps(_document(planform, condition, span_efficiency, results), indent=2))
@@ -142,16 +147,20 @@ def _atmosphere(altitude_m: float) -> tuple[float, float]:
     return 216.65, 22632.06 * math.exp(-9.80665 * (altitude_m - 11000.0) / (_GAS_CONSTANT * 216.65))
 
 
-def _evaluate(model: Any, planform: Any, condition: Any, span_efficiency: float) -> dict[str, Any]:
-    """CD and e of one model at every CL of the grid, or the error it raised."""
+def _evaluate(
+    model: Any, planform: Any, condition: Any, span_efficiency: float, centre: bool = False
+) -> dict[str, Any]:
+    """CD and e of one model at every CL of the grid (and, if ``centre``, its aerodynamic centre), or its error."""
     import numpy as np
 
     workspace = model.new_workspace()
     try:
         loads = model.build(planform=planform, span_efficiency=span_efficiency, zero_lift_drag=0.0, workspace=workspace)
         cd = np.asarray(loads.coefficients(condition, planform).CD, dtype=float)
+        centres = _aerodynamic_centre(model, loads, condition, planform) if centre else None
     except Exception as exc:  # a model's failure is reported in its column, not fatal to the others
-        return {"CD": None, "e": None, "error": f"{type(exc).__name__}: {exc}"}
+        failed: dict[str, Any] = {"CD": None, "e": None, "error": f"{type(exc).__name__}: {exc}"}
+        return {**failed, "aerodynamic_center": None} if centre else failed
     finally:
         close = getattr(workspace, "close", None)
         if callable(close):
@@ -159,11 +168,33 @@ def _evaluate(model: Any, planform: Any, condition: Any, span_efficiency: float)
     cl = np.asarray(condition.CL, dtype=float)
     with np.errstate(divide="ignore", invalid="ignore"):
         e = cl**2 / (math.pi * planform.aspect_ratio * cd)
-    return {
+    result: dict[str, Any] = {
         "CD": [float(x) for x in cd],
         "e": [float(x) if c > 0.0 and math.isfinite(x) else None for c, x in zip(cl, e, strict=True)],
         "error": None,
     }
+    if centre:
+        result["aerodynamic_center"] = centres
+    return result
+
+
+def _aerodynamic_centre(model: Any, loads: Any, condition: Any, planform: Any) -> list[float] | None:
+    """Return ``0.25 - dCm/dCL`` at every CL, or ``None`` for a model without moment gradients.
+
+    Cm is about the quarter chord of the mean aerodynamic chord, so the point about which it does
+    not change with lift lies ``dCm/dCL`` chords ahead of it. A model whose Cm does not depend on
+    CL has its centre at the quarter chord.
+    """
+    import numpy as np
+
+    from cdadt.models.contract import moment_support_problem
+
+    if moment_support_problem(model):
+        return None
+    if "CL" not in model.MOMENT_DEPENDS_ON:
+        return [0.25] * len(condition)
+    slope = np.asarray(loads.moment_gradients(condition, planform)["CL"], dtype=float)
+    return [float(0.25 - x) for x in np.broadcast_to(slope, (len(condition),))]
 
 
 def _document(planform: Any, condition: Any, span_efficiency: float, results: dict[str, Any]) -> dict[str, Any]:
