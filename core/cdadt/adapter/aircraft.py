@@ -4,7 +4,8 @@ Everything except the drag is OpenConcept's B738_sizing aircraft: the CFM56 rubb
 turbofan surrogate, the engine-out bookkeeping of the takeoff phases, the
 ``ParasiteDragCoefficient_JetTransport`` zero-lift buildup (takeoff configuration on the ground
 phases), the fuel-burn integral and the weight. Where that example adds a ``PolarDrag``, this
-model adds :class:`~cdadt.adapter.component.AerodynamicLoadsComp` with the installed model.
+model adds :class:`~cdadt.adapter.component.AerodynamicLoadsComp` with the installed model, or,
+in a trimmed mission, :class:`~cdadt.adapter.trim.TrimmedLoadsComp`.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from openconcept.propulsion import RubberizedTurbofan
 from openconcept.utilities import AddSubtractComp, ElementMultiplyDivideComp, Integrator
 
 from cdadt.adapter.component import AerodynamicLoadsComp
+from cdadt.adapter.trim import TRIM_INPUTS, TailSettings, TrimmedLoadsComp
 from cdadt.models import AerodynamicLoads
 
 __all__ = ["TAKEOFF_PHASES", "JetTransportAircraft", "aircraft_factory"]
@@ -77,6 +79,8 @@ class JetTransportAircraft(om.Group):
         The configured loads model class.
     workspace : object or None
         The study's store, shared by every phase (see :func:`aircraft_factory`).
+    trim : TailSettings or None
+        The tail of a trimmed mission; ``None`` (default) flies untrimmed.
     """
 
     def initialize(self) -> None:
@@ -85,6 +89,7 @@ class JetTransportAircraft(om.Group):
         self.options.declare("flight_phase", default=None, types=str, desc="the mission phase flown")
         self.options.declare("loads_model", desc="configured AerodynamicLoads subclass")
         self.options.declare("workspace", default=None, desc="the study's model.new_workspace() store")
+        self.options.declare("trim", default=None, types=(TailSettings, type(None)), desc="the tail, when trimmed")
 
     def setup(self) -> None:
         """Add the aerodynamics, propulsion and weight of one phase."""
@@ -109,6 +114,20 @@ class JetTransportAircraft(om.Group):
 
     def _add_loads(self, nn: int) -> None:
         """Add the loads model that turns CL and CD0 into ``drag``."""
+        if self.options["trim"] is not None:
+            self.add_subsystem(
+                "aero_loads",
+                TrimmedLoadsComp(
+                    num_nodes=nn,
+                    model=self.options["loads_model"],
+                    workspace=self.options["workspace"],
+                    tail=self.options["trim"],
+                ),
+                promotes_inputs=[*_LOADS_INPUTS, *(name for name, _ in TRIM_INPUTS.values())],
+                promotes_outputs=["drag"],
+            )
+            self.connect("zero_lift_drag.CD0", "aero_loads.CD0")
+            return
         # The loads model sees sweep and taper in every phase, unlike the polar it replaces.
         self.add_subsystem(
             "aero_loads",
@@ -177,11 +196,15 @@ class JetTransportAircraft(om.Group):
         self.connect("fuel_burn_integ.fuel_burn", "weight_calc.fuel_burn")
 
 
-def aircraft_factory(loads_model: type[AerodynamicLoads], workspace: object = None) -> Callable[..., om.Group]:
-    """Return what OpenConcept's mission takes as ``aircraft_model``, bound to one model and store.
+def aircraft_factory(
+    loads_model: type[AerodynamicLoads], workspace: object = None, trim: TailSettings | None = None
+) -> Callable[..., om.Group]:
+    """Return what OpenConcept's mission takes as ``aircraft_model``, bound to one model, store and tail.
 
     OpenConcept instantiates its ``aircraft_model`` option once per phase as
     ``aircraft_model(num_nodes=..., flight_phase=...)``; binding the model and the workspace
     here is how every phase of one mission receives the same two objects, with no global state.
     """
+    if trim is not None:
+        return functools.partial(JetTransportAircraft, loads_model=loads_model, workspace=workspace, trim=trim)
     return functools.partial(JetTransportAircraft, loads_model=loads_model, workspace=workspace)

@@ -22,6 +22,7 @@ from openconcept.utilities import AddSubtractComp
 from openconcept.weights import JetTransportEmptyWeight
 
 from cdadt.adapter.aircraft import aircraft_factory
+from cdadt.adapter.trim import TRIM_INPUTS, tail_settings
 from cdadt.cases import AIRCRAFT_INPUTS, PHASES, MissionProfile, Quantity, load_case
 
 __all__ = [
@@ -97,6 +98,9 @@ class SizingMissionAnalysis(om.Group):
     aircraft : Mapping[str, Quantity] or None
         A value for every name of :data:`~cdadt.cases.AIRCRAFT_INPUTS`. Default: the B738 data
         of the shipped case.
+    trim : TrimSettings or None
+        A case's ``[trim]`` section: every phase is flown trimmed (:mod:`cdadt.adapter.trim`),
+        with the CG as the input ``ac|trim|cg_mac``. Default ``None``: untrimmed.
     """
 
     def initialize(self) -> None:
@@ -105,6 +109,7 @@ class SizingMissionAnalysis(om.Group):
         self.options.declare("loads_model", desc="configured AerodynamicLoads subclass")
         self.options.declare("workspace", default=None, desc="store shared by every phase, or None to create one")
         self.options.declare("aircraft", default=None, desc="ac|... name -> Quantity; None for the B738 data")
+        self.options.declare("trim", default=None, desc="the case's TrimSettings, or None to fly untrimmed")
 
     def setup(self) -> None:
         """Add the aircraft data, geometry, weights, CLmax, closure and mission."""
@@ -118,12 +123,16 @@ class SizingMissionAnalysis(om.Group):
         data = self.add_subsystem("ac_vars", om.IndepVarComp(), promotes_outputs=["*"])
         for name in AIRCRAFT_INPUTS:
             data.add_output(name, val=aircraft[name].value, units=aircraft[name].units)
+        tail = None
+        if self.options["trim"] is not None:
+            tail = tail_settings(self.options["trim"], aircraft)
+            data.add_output(TRIM_INPUTS["cg"][0], val=self.options["trim"].cg)
         self._add_geometry()
         self._add_weights_and_lift()
         self.add_subsystem(
             "mission",
             FullMissionWithReserve(
-                num_nodes=self.options["num_nodes"], aircraft_model=aircraft_factory(loads_model, workspace)
+                num_nodes=self.options["num_nodes"], aircraft_model=aircraft_factory(loads_model, workspace, tail)
             ),
             promotes_inputs=["ac|*"],
         )

@@ -35,6 +35,7 @@ from cdadt.adapter.linesearch import BacktrackOnAnalysisError
 from cdadt.cases import AIRCRAFT_INPUTS, PHASES, Case, CaseError, ModelChoice, Quantity, load_case
 from cdadt.cases.limits import AIRCRAFT_LIMITS
 from cdadt.models import AerodynamicLoads, CompositeLoads, LoadsError
+from cdadt.models.contract import moment_support_problem
 from cdadt.models.envelope import outside_envelope
 from cdadt.plugins import PluginError, compose_installed
 
@@ -208,6 +209,10 @@ class Study:
         self.case = load_case() if case is None else case
         self.model = resolve_model(self.case.model, self.case.source)
         check_units(self.case)
+        if self.case.trim is not None:
+            refused = moment_support_problem(self.model)
+            if refused:
+                raise CaseError(f"{self.case.source}: [trim] flies the mission trimmed, but {refused}")
         self.problem: om.Problem | None = None
         self.workspace: object | None = None
         self._progress = progress or (lambda line: None)
@@ -230,6 +235,7 @@ class Study:
                 loads_model=model,
                 workspace=workspace,
                 aircraft=self.case.aircraft_inputs(),
+                trim=self.case.trim,
             ),
             comm=self._comm,
             reports=False,

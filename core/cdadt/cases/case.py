@@ -36,6 +36,7 @@ from cdadt.cases.limits import AIRCRAFT_LIMITS
 if TYPE_CHECKING:
     from cdadt.cases.optimize import OptimizeSettings
     from cdadt.cases.sweep import SweepSettings
+    from cdadt.cases.trim import TrimSettings
 
 __all__ = [
     "PHASES",
@@ -187,6 +188,8 @@ class Case:
     optimize: OptimizeSettings | None = None
     sweep: SweepSettings | None = None
     """The ``[sweep]`` section, if the case has one."""
+    trim: TrimSettings | None = None
+    """The ``[trim]`` section, if the case has one: the mission is then flown trimmed."""
 
     def aircraft_inputs(self) -> dict[str, Quantity]:
         """Return the aircraft data with the overrides applied, in analysis order."""
@@ -238,8 +241,11 @@ def parse_case(table: Mapping[str, Any], source: str = "<case>") -> Case:
 
 def _parse(table: Mapping[str, Any], source: str) -> Case:
     from cdadt.cases.sweep import parse_sweep  # imports this module
+    from cdadt.cases.trim import parse_trim  # imports this module
 
-    _check_keys("", table, ("title", "model", "mission", "solver", "aircraft", "overrides", "optimize", "sweep"))
+    _check_keys(
+        "", table, ("title", "model", "mission", "solver", "aircraft", "overrides", "optimize", "sweep", "trim")
+    )
     title = _string("title", table.get("title", ""))
     if "aircraft" in table:
         aircraft = _aircraft("aircraft", _table("aircraft", table["aircraft"]), complete=True)
@@ -255,6 +261,7 @@ def _parse(table: Mapping[str, Any], source: str) -> Case:
         overrides=_aircraft("overrides", _table("overrides", table.get("overrides", {})), complete=False),
         optimize=_optimize(table["optimize"]) if "optimize" in table else None,
         sweep=parse_sweep(table["sweep"]) if "sweep" in table else None,
+        trim=parse_trim(table["trim"]) if "trim" in table else None,
     )
 
 
