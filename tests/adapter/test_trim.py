@@ -157,3 +157,26 @@ def test_an_untrimmed_case_builds_the_aircraft_exactly_as_before():
     trimmed = aircraft_factory(PolarLoads, trim=TailSettings())
     assert trimmed.keywords["trim"] == TailSettings()
     assert TRIM_INPUTS["cg"][0].startswith("ac|")  # promoted to every phase with the aircraft data
+
+
+def test_the_shipped_trimmed_case_loads_and_flies_the_lattice():
+    from importlib import resources
+
+    case = load_case(str(resources.files("cdadt.cases").joinpath("b738_trim.toml")))
+    assert case.trim is not None and case.trim.cg == 0.30
+    assert case.model.name == "vortex_lattice"
+    assert case.aircraft_inputs() == load_case().aircraft_inputs()  # the B738 data, untouched
+
+
+@pytest.mark.slow
+def test_a_trimmed_polar_mission_converges_and_differs_from_the_untrimmed_one():
+    from cdadt.adapter import run_study
+
+    table = read_case_table()
+    table["model"] = {"name": "parabolic_polar", "cm0": -0.02, "x_ac": 0.34}
+    untrimmed = run_study(parse_case(table, "untrimmed.toml"))
+    table["trim"] = {"cg": 0.30}
+    trimmed = run_study(parse_case(table, "trimmed.toml"))
+    assert trimmed.converged and untrimmed.converged
+    # the aerodynamic centre lies aft of the CG: the tail pulls down and costs fuel
+    assert trimmed.block_fuel_kg > untrimmed.block_fuel_kg
