@@ -112,6 +112,9 @@ class $cls(AerodynamicLoads):
     """Induced drag with an aspect-ratio-dependent Oswald efficiency, and a camber moment."""
 
     model_name: ClassVar[str] = "$model_name"
+    # The models API this was written against (cdadt.models.API_VERSION when it was generated):
+    # a cdadt that lacks it lists the model as incompatible instead of building it.
+    REQUIRES_API: ClassVar[tuple[int, int]] = $requires_api
     DRAG_DEPENDS_ON: ClassVar[tuple[str, ...]] = ("CL", "CD0", "AR")
     # Cm about the quarter chord of the mean aerodynamic chord, positive nose-up.
     MOMENT_DEPENDS_ON: ClassVar[tuple[str, ...]] = ("AR", "sweep")
@@ -273,6 +276,9 @@ def scaffold_model(model_name: str, directory: Path | str | None = None) -> Path
     if target.exists() and any(target.iterdir()):
         raise ValueError(f"{target} is not empty; choose a new directory for the model")
     values["cdadt_requirement"] = _cdadt_requirement()
+    from cdadt.models import API_VERSION
+
+    values["requires_api"] = repr(tuple(API_VERSION))
     files = {
         "pyproject.toml": PYPROJECT,
         "README.md": README,

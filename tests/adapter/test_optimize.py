@@ -5,7 +5,8 @@ constraints; SLSQP) converges in ~6 iterations with ``parabolic_polar`` at 11 no
 problem built by hand on OpenConcept's own ``B738SizingMissionAnalysis`` (``PolarDrag``) with
 OpenMDAO's plain ``ScipyOptimizeDriver`` must reach the same optimum to 1e-6. The driver's
 first gradient is compared with central differences of re-converged missions for both shipped
-models.
+models, and the back-off from a refused design is shown, on missions of 3 nodes per phase (the
+derivatives and the mechanics are those of 11, at a fraction of the cost).
 """
 
 from __future__ import annotations
@@ -21,10 +22,11 @@ import numpy as np
 import openmdao.api as om
 import pytest
 
-from cdadt.adapter.analysis import BLOCK_FUEL, TOFL
-from cdadt.adapter.optimize import OptimizationStudy
+from cdadt.adapter.drivers.optimize import OptimizationStudy
+from cdadt.adapter.mission.analysis import BLOCK_FUEL, TOFL
 from cdadt.cases import load_case, optimize_case_path
 from cdadt.models import LoadsError
+from cdadt.provenance import build_provenance
 from cdadt_polar import PolarLoads
 
 pytestmark = pytest.mark.slow
@@ -32,6 +34,8 @@ pytestmark = pytest.mark.slow
 PARITY_RTOL = 1e-6
 GRADIENT_RTOL = 1e-5
 KKT_RTOL = 1e-2
+SMALL = "mission.num_nodes=3"
+"""For the derivative and back-off tests: the mission's every derivative, at a fraction of the cost."""
 
 
 def wing_case(*settings: str, model: str | None = None):
@@ -46,7 +50,9 @@ def record(tmp_path_factory):
 @pytest.fixture(scope="module")
 def polar(record):
     evaluations = []
-    study = OptimizationStudy(wing_case(), on_evaluation=evaluations.append, record=record)
+    case = wing_case()
+    provenance = build_provenance(case, command=["optimize", "--record", str(record)])
+    study = OptimizationStudy(case, on_evaluation=evaluations.append, record=record, provenance=provenance)
     result = study.optimize()
     return study, result, evaluations
 
@@ -57,6 +63,10 @@ def polar(record):
 def openconcept_optimum(case):
     """The same problem on OpenConcept's B738SizingMissionAnalysis, with the plain ScipyOptimizeDriver."""
     from openconcept.examples.B738_sizing import B738SizingMissionAnalysis, set_mission_profile
+
+    from cdadt.adapter.mission.engine_surrogate import install_engine_deck
+
+    install_engine_deck()  # OpenConcept flies cdadt's shipped CFM56 deck too: the same engine
 
     settings = case.optimize
     previous = os.environ.get("OPENMDAO_REPORTS")
@@ -134,14 +144,14 @@ def test_kkt_residual_at_the_optimum_is_small(polar):
 
 def test_kkt_residual_is_large_away_from_the_optimum(polar):
     # The measure can fail: at the start nothing is active and the gradient is far from zero.
-    from cdadt.adapter.optimize import kkt_residual
+    from cdadt.adapter.drivers.optimize import kkt_residual
 
     study, _, _ = polar
     study.problem.set_val("ac|geom|wing|AR", 9.45)
     study.problem.set_val("ac|geom|wing|S_ref", 124.6, units="m**2")
     study.problem.set_val("ac|geom|wing|c4sweep", 25.0, units="deg")
     study.problem.run_model()
-    _, relative = kkt_residual(study.driver)
+    _, relative = kkt_residual(study.problem)
     assert relative > 0.5
 
 
@@ -155,10 +165,12 @@ def test_record_holds_every_iterate_readable_with_case_reader(polar, record):
     assert final.get_design_vars(scaled=False)["ac|geom|wing|AR"] == pytest.approx(12.0)
     assert final.get_objectives(scaled=False)[BLOCK_FUEL] == pytest.approx(result.objective_final)
     assert "wing_span.span" in final.get_constraints()
+    provenance = reader.list_model_options(out_stream=None)["root"]["provenance"]
+    assert provenance["command"] == f"cdadt optimize --record {record}" and provenance["case_hash"].startswith("sha")
 
 
 def test_plot_draws_history_and_planforms(polar, tmp_path):
-    from cdadt.adapter.optimize_plot import planform_outline, plot_optimization
+    from cdadt.adapter.plots.optimization import planform_outline, plot_optimization
 
     _, result, _ = polar
     path = plot_optimization(result, tmp_path / "optimum.png")
@@ -171,21 +183,22 @@ def test_plot_draws_history_and_planforms(polar, tmp_path):
 
 
 @pytest.mark.parametrize("model", ["parabolic_polar", "vortex_lattice"])
-def test_first_gradient_matches_central_differences_of_the_converged_mission(model):
-    study = OptimizationStudy(wing_case(model=model))
+def test_first_gradient_matches_central_differences_of_the_converged_mission(model, fd_error):
+    study = OptimizationStudy(wing_case(SMALL, model=model))
     assert study.run().converged
-    data = study.problem.check_totals(
-        method="fd", form="central", step=1e-5, step_calc="rel", driver_scaling=True, out_stream=None
-    )
+    data = study.problem.check_totals(method="fd", form="central", step=1e-5, step_calc="rel", out_stream=None)
     assert {wrt for _, wrt in data} == set(study.settings.design)
     worst = {}
     for (of, wrt), entry in data.items():
         analytic, fd = entry["J_fwd"] if "J_fwd" in entry else entry["J_rev"], entry["J_fd"]
-        scale = np.max(np.abs(fd))
-        if scale < 1e-10:  # no dependence (span on sweep): the analytic one must be zero too
+        if np.max(np.abs(fd)) < 1e-10:  # no dependence (span on sweep): the analytic one must be zero too
             assert np.max(np.abs(analytic)) < 1e-10, (of, wrt)
             continue
-        worst[of, wrt] = float(np.max(np.abs(analytic - fd)) / scale)
+        step = 1e-5 * float(np.max(np.abs(study.problem.get_val(wrt))))
+        # The entry's largest derivative sets the scale (a throttle vector holds near-zero entries).
+        worst[of, wrt] = fd_error(
+            analytic, fd, study.problem.get_val(of), step, GRADIENT_RTOL, scale=np.max(np.abs(fd))
+        )
     assert max(worst.values()) <= GRADIENT_RTOL, max(worst.items(), key=lambda item: item[1])
     if hasattr(study.workspace, "close"):
         study.workspace.close()
@@ -206,13 +219,19 @@ class RefusingPolar(PolarLoads):
         return super().build(planform=planform, **kwargs)
 
 
-def test_a_failed_evaluation_is_backed_off_from_and_recorded(polar, tmp_path):
+@pytest.fixture(scope="module")
+def small_polar():
+    return OptimizationStudy(wing_case(SMALL)).optimize()
+
+
+def test_a_failed_evaluation_is_backed_off_from_and_recorded(small_polar, tmp_path):
     # OpenMDAO's own ScipyOptimizeDriver re-raises the model's refusal after SciPy stops (the run
-    # dies); the back-off driver turns it into a point SLSQP retreats from, and still converges.
-    _, reference, _ = polar
+    # dies); the back-off driver turns it into a point SLSQP retreats from, and still converges
+    # to the optimum of the polar it stands for.
+    reference = small_polar
+    assert reference.success and reference.failed_evaluations == 0
     path = tmp_path / "refusing.sql"
-    study = OptimizationStudy(wing_case(), record=path)
-    study.model = RefusingPolar
+    study = OptimizationStudy(wing_case(SMALL), model=RefusingPolar, record=path)
     result = study.optimize()
     assert result.failed_evaluations >= 1
     failed = [e for e in result.evaluations if e.failure is not None]
@@ -249,8 +268,8 @@ def test_cli_exits_4_when_the_optimizer_stops_short_and_json_is_one_object(tmp_p
     assert not (tmp_path / "reports").exists()
 
 
-def test_cli_exits_3_when_the_baseline_does_not_converge(tmp_path):
-    completed = cdadt("--set", "solver.maxiter=2", cwd=tmp_path)
+def test_cli_exits_3_when_the_baseline_does_not_converge(cdadt_main):
+    completed = cdadt_main("optimize", "--set", "solver.maxiter=2")
     assert completed.returncode == 3
     assert "cdadt: the starting design: the mission did not converge" in completed.stderr
     assert "evaluation" not in completed.stderr
@@ -261,7 +280,7 @@ def test_a_buildup_is_optimized_by_the_driver_of_its_own_problem(tmp_path):
     # design variables or recorder, else the study holds the driver of a problem that never runs.
     record = tmp_path / "buildup.db"
     study = OptimizationStudy(
-        wing_case("optimize.driver.maxiter=2", model="parabolic_polar+viscous_lift"), record=record
+        wing_case(SMALL, "optimize.driver.maxiter=2", model="parabolic_polar+viscous_lift"), record=record
     )
     result = study.optimize()
     assert study.driver is study.problem.driver

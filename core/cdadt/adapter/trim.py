@@ -35,7 +35,6 @@ from typing import Any
 import numpy as np
 import openmdao.api as om
 
-from cdadt.adapter.component import DYNAMIC_PRESSURE, NODE_INPUTS, WING_INPUTS
 from cdadt.adapter.trim_relations import (
     downwash_gradient,
     half_chord_sweep,
@@ -46,6 +45,7 @@ from cdadt.adapter.trim_relations import (
 from cdadt.models import AerodynamicLoads, FlightCondition, LoadsError, TrapezoidalPlanform
 from cdadt.models.contract import contract_problems, moment_support_problem
 from cdadt.models.errors import numpy_failure
+from cdadt.schema import DYNAMIC_PRESSURE, NODE_INPUTS, WING_INPUTS
 
 __all__ = ["TRIM_INPUTS", "TailSettings", "TrimmedLoadsComp", "tail_settings"]
 

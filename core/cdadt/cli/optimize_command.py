@@ -22,7 +22,7 @@ from cdadt.cli._case_arguments import add_model_and_settings
 from cdadt.cli._table import format_table
 
 if TYPE_CHECKING:
-    from cdadt.adapter.optimize import Evaluation, OptimizationResult
+    from cdadt.adapter.drivers.optimize import Evaluation, OptimizationResult
 
 BASELINE_NOT_CONVERGED = 3
 """Exit status when the starting design's mission does not converge."""
@@ -61,6 +61,9 @@ def run(args: argparse.Namespace) -> int:
     from cdadt.cases import load_case, optimize_case_path
 
     case = load_case(args.case or optimize_case_path(), model=args.model, settings=args.settings)
+    from cdadt.provenance import build_provenance
+
+    provenance = build_provenance(case, command=getattr(args, "command_line", None))
 
     def progress(line: str) -> None:
         print(f"cdadt: {line}", file=sys.stderr, flush=True)
@@ -69,15 +72,20 @@ def run(args: argparse.Namespace) -> int:
         progress(_progress_line(evaluation, objective))
 
     objective = case.optimize.objective if case.optimize is not None else ""
-    warnings.filterwarnings("ignore", category=FutureWarning, module=r"scipy\.sparse")
-    # Every Newton solve is in the optimization iteration by design; OpenMDAO's note says so.
-    warnings.filterwarnings("ignore", message="The top level group has a nonlinear solver")
-    with contextlib.redirect_stdout(sys.stderr):
-        from cdadt.adapter.engine_surrogate import prepare_engine_surrogate
-        from cdadt.adapter.optimize import OptimizationStudy
+    # Both for this command only: what it changes about output and warnings ends with it.
+    with contextlib.redirect_stdout(sys.stderr), warnings.catch_warnings():
+        # SciPy's FutureWarning about an OpenMDAO internal is noise to a user of this command.
+        warnings.filterwarnings("ignore", category=FutureWarning, module=r"scipy\.sparse")
+        from cdadt.adapter.drivers.optimize import OptimizationStudy
+        from cdadt.adapter.mission.engine_surrogate import prepare_engine_surrogate
 
         study = OptimizationStudy(
-            case, progress=progress, on_evaluation=iteration, record=args.record, iprint=2 if args.verbose else -1
+            case,
+            progress=progress,
+            on_evaluation=iteration,
+            record=args.record,
+            iprint=2 if args.verbose else -1,
+            provenance=provenance,
         )
         prepare_engine_surrogate(progress)  # a first run trains it: one line instead of its optimizer's log
         result = study.optimize()
@@ -86,13 +94,13 @@ def run(args: argparse.Namespace) -> int:
         if args.record and result.baseline.converged:
             progress(f"recorded {result.mission_evaluations} driver iterations to {args.record}")
         if args.plot and result.evaluations:
-            from cdadt.adapter.optimize_plot import plot_optimization
+            from cdadt.adapter.plots.optimization import plot_optimization
 
             plot_optimization(result, args.plot, title=case.title or None)
             progress(f"wrote {args.plot}")
 
     if args.json:
-        print(json.dumps(_json_safe(result.as_dict()), allow_nan=False))
+        print(json.dumps(_json_safe({**result.as_dict(), "provenance": provenance}), allow_nan=False))
     else:
         print(summary(result))
     if not result.baseline.converged:

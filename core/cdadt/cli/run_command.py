@@ -53,7 +53,8 @@ def run(args: argparse.Namespace) -> int:
     # OpenMDAO and OpenConcept print to stdout (solver iterations, surrogate training notes,
     # even on import): everything but the result goes to stderr.
     stdout = sys.stdout
-    with contextlib.redirect_stdout(sys.stderr):
+    # Both for this command only: what it changes about output and warnings ends with it.
+    with contextlib.redirect_stdout(sys.stderr), warnings.catch_warnings():
         try:
             return _run(args, stdout)
         except Exception as exc:  # an interrupt prints nothing on stdout (exit 130, see cdadt.cli)
@@ -66,10 +67,13 @@ def _run(args: argparse.Namespace, stdout: TextIO) -> int:
     from cdadt.cases import load_case
 
     case = load_case(args.case, model=args.model, settings=args.settings)
+    from cdadt.provenance import build_provenance
+
+    provenance = build_provenance(case, command=getattr(args, "command_line", None))
     plot_path = None
     if args.plot:
         # Refuse an unwritable path or an unknown format now, not after the whole mission.
-        from cdadt.adapter.plot import check_plot_path
+        from cdadt.adapter.plots.profile import check_plot_path
 
         plot_path = check_plot_path(args.plot)
 
@@ -81,17 +85,18 @@ def _run(args: argparse.Namespace, stdout: TextIO) -> int:
     from cdadt.adapter import Study
 
     study = Study(case, progress=progress, iprint=2 if args.verbose else -1)
-    from cdadt.adapter.engine_surrogate import prepare_engine_surrogate
+    from cdadt.adapter.mission.engine_surrogate import prepare_engine_surrogate
 
     prepare_engine_surrogate(progress)  # a first run trains it: one line instead of its optimizer's log
     result = study.run()
     if plot_path is not None:
-        from cdadt.adapter.plot import plot_profile
+        from cdadt.adapter.plots.profile import plot_profile
 
         progress(f"wrote {plot_profile(result, plot_path, title=case.title or None)}")
 
     if args.json:
-        print(json.dumps({**_json_safe(result.as_dict()), "error": None}, allow_nan=False), file=stdout)
+        document = {**_json_safe(result.as_dict()), "error": None, "provenance": provenance}
+        print(json.dumps(document, allow_nan=False), file=stdout)
     else:
         print(_summary(result), file=stdout)
     if not result.converged:
@@ -104,10 +109,13 @@ def _run(args: argparse.Namespace, stdout: TextIO) -> int:
 
 def _refusal(args: argparse.Namespace, exc: Exception) -> dict[str, Any]:
     """Return the JSON document of a run that could not start or finish: no results, the error."""
-    from cdadt.adapter.study import StudyResult
+    from cdadt.adapter.solve.result import StudyResult
 
     document: dict[str, Any] = dict.fromkeys(StudyResult.SUMMARY_KEYS)
     document.update(model=args.model, converged=False, error=str(exc))
+    from cdadt.provenance import build_provenance
+
+    document["provenance"] = build_provenance(command=getattr(args, "command_line", None))
     return document
 
 

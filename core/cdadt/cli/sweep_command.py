@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING
 from cdadt.cli._case_arguments import add_model_and_settings
 
 if TYPE_CHECKING:
-    from cdadt.adapter.sweep import SweepOutcome, SweepPlan
+    from cdadt.adapter.drivers.sweep import SweepOutcome, SweepPlan
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -56,6 +56,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--resume", metavar="FILE", help="finish the sweep recorded in FILE: fly only its missing points"
     )
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="with --resume: go on although the record was flown with other versions, case or model "
+        "(the record then holds both provenances)",
+    )
     parser.add_argument("--csv", metavar="FILE", help="also write every point as a row of FILE")
     parser.add_argument("--plot", metavar="FILE", help="draw the result over the first two swept inputs to FILE")
     parser.add_argument("--result", metavar="NAME", help="what --plot shows (default: the case's, block_fuel_kg)")
@@ -82,18 +88,22 @@ def run(args: argparse.Namespace) -> int:
         relaunched = _relaunch(args.jobs)
         if relaunched is not None:
             return relaunched
+    if args.force and not args.resume:
+        from cdadt.cases import CaseError
+
+        raise CaseError("--force goes with --resume: it lets a resume go on across a changed provenance")
     if args.resume:
         given = [flag for flag, value in _design_options(args) if value]
         if given:
             from cdadt.cases import CaseError
 
             raise CaseError(f"--resume flies the recorded plan unchanged; it takes no {', '.join(given)}")
-    warnings.filterwarnings("ignore", category=FutureWarning, module=r"scipy\.sparse")
-    # OpenMDAO and OpenConcept print to stdout (an import-time hint, recorder notes): keep it for --json.
-    with contextlib.redirect_stdout(sys.stderr):
+    # OpenMDAO prints to stdout (recorder notes): keep it for --json. Both for this command only.
+    with contextlib.redirect_stdout(sys.stderr), warnings.catch_warnings():
+        warnings.filterwarnings("ignore", category=FutureWarning, module=r"scipy\.sparse")
         plan = None if args.resume else _plan(args)
         record = Path(args.resume or args.record or plan.settings.record)
-        from cdadt.adapter.sweep import run_sweep, world_communicator
+        from cdadt.adapter.drivers.sweep import run_sweep, world_communicator
 
         comm = world_communicator()
         if comm is None:
@@ -102,7 +112,8 @@ def run(args: argparse.Namespace) -> int:
                 "(mpirun -n N cdadt sweep ..., or --jobs N, spreads them; needs cdadt[mpi])"
             )
         try:
-            outcome = run_sweep(record, plan, comm=comm, progress=say)
+            command = getattr(args, "command_line", None)
+            outcome = run_sweep(record, plan, comm=comm, progress=say, command=command, force=args.force)
             if outcome is not None:
                 _outputs(args, outcome)
         except BaseException as exc:
@@ -133,7 +144,7 @@ def _design_options(args: argparse.Namespace) -> list[tuple[str, object]]:
 
 
 def _plan(args: argparse.Namespace) -> SweepPlan:
-    from cdadt.adapter.sweep import SweepPlan
+    from cdadt.adapter.drivers.sweep import SweepPlan
     from cdadt.cases import CaseError, apply_settings, default_case_path, parse_case, read_case_table
     from cdadt.cases.sweep import SweepSettings, parse_vary, with_command_line
 
@@ -180,7 +191,7 @@ def _outputs(args: argparse.Namespace, outcome: SweepOutcome) -> None:
             writer.writerows(rows)
         say(f"wrote {args.csv}")
     if args.plot:
-        from cdadt.adapter.sweep_plot import plot_sweep
+        from cdadt.adapter.plots.sweep import plot_sweep
 
         result = args.result or outcome.plan.settings.result
         plot_sweep(outcome, args.plot, result=result)
@@ -207,6 +218,7 @@ def _report(args: argparse.Namespace, outcome: SweepOutcome) -> None:
             "limits": {"tofl_m": settings.limits.tofl_m, "span_m": settings.limits.span_m},
             "wall_time_s": outcome.wall_time_s,
             "results": [result.as_dict(settings.limits) for result in results],
+            "provenance": outcome.provenance,
         }
         print(json.dumps(document, allow_nan=False), flush=True)
     else:
@@ -221,7 +233,7 @@ def _report(args: argparse.Namespace, outcome: SweepOutcome) -> None:
                 _kg(result.values["mtow_kg"]),
                 _kg(result.values["tofl_m"]),
                 f"{result.values['span_m']:.2f}",
-                "FAILED" if not result.converged else ("yes" if result.feasible(settings.limits) else "no"),
+                _feasibility(result, settings.limits),
             )
             for result in results
         ]
@@ -277,3 +289,11 @@ def _without_jobs(argv: list[str]) -> list[str]:
         elif not arg.startswith("--jobs="):
             kept.append(arg)
     return kept
+
+
+def _feasibility(result, limits) -> str:
+    """Return the table's feasible column: yes, no with the limits exceeded, or FAILED."""
+    if not result.converged:
+        return "FAILED"
+    violated = result.violated(limits)
+    return f"no ({', '.join(violated)} beyond limit)" if violated else "yes"

@@ -4,8 +4,9 @@ Imports numpy only, so a model can be written and tested without OpenMDAO, OpenC
 solver installed.
 """
 
+from cdadt.models.buildup import compose
 from cdadt.models.coefficients import AeroCoefficients
-from cdadt.models.composite import CompositeLoads, CompositeWorkspace, compose
+from cdadt.models.composite import CompositeLoads, CompositeWorkspace
 from cdadt.models.errors import LoadsError
 from cdadt.models.loads import AerodynamicLoads, FlightCondition
 from cdadt.models.planform import Planform, TrapezoidalPlanform, WingSection
@@ -15,7 +16,9 @@ API_VERSION: tuple[int, int] = (1, 1)
 
 ``(major, minor)``. A minor increase only adds (an optional class attribute, a check, a
 name); a major increase may remove or change, and only what was deprecated for at least one
-minor release before. See "Stability" in the documentation's *Writing a model*.
+minor release before. See "Stability" in the documentation's *Writing a model*. A model states
+the version it was written against in :attr:`AerodynamicLoads.REQUIRES_API`; discovery refuses
+one written for a newer API.
 """
 
 __all__ = [

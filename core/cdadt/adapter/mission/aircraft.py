@@ -4,8 +4,8 @@ Everything except the drag is OpenConcept's B738_sizing aircraft: the CFM56 rubb
 turbofan surrogate, the engine-out bookkeeping of the takeoff phases, the
 ``ParasiteDragCoefficient_JetTransport`` zero-lift buildup (takeoff configuration on the ground
 phases), the fuel-burn integral and the weight. Where that example adds a ``PolarDrag``, this
-model adds :class:`~cdadt.adapter.component.AerodynamicLoadsComp` with the installed model, or,
-in a trimmed mission, :class:`~cdadt.adapter.trim.TrimmedLoadsComp`.
+model adds :class:`~cdadt.adapter.mission.component.AerodynamicLoadsComp` with the installed model,
+or, in a trimmed mission, :class:`~cdadt.adapter.trim.TrimmedLoadsComp`.
 """
 
 from __future__ import annotations
@@ -18,9 +18,10 @@ from openconcept.aerodynamics import ParasiteDragCoefficient_JetTransport
 from openconcept.propulsion import RubberizedTurbofan
 from openconcept.utilities import AddSubtractComp, ElementMultiplyDivideComp, Integrator
 
-from cdadt.adapter.component import AerodynamicLoadsComp
+from cdadt.adapter.mission.component import AerodynamicLoadsComp
 from cdadt.adapter.trim import TRIM_INPUTS, TailSettings, TrimmedLoadsComp
 from cdadt.models import AerodynamicLoads
+from cdadt.schema import DYNAMIC_PRESSURE, LOADS_INPUTS
 
 __all__ = ["TAKEOFF_PHASES", "JetTransportAircraft", "aircraft_factory"]
 
@@ -53,16 +54,10 @@ _ZERO_LIFT_DRAG_INPUTS = (
 # The flap increment of the takeoff configuration reads these two as well.
 _TAKEOFF_ONLY_INPUTS = ("ac|aero|takeoff_flap_deg", "ac|geom|wing|c4sweep")
 
+# Every loads input but CD0, which the zero-lift drag buildup computes in the phase.
 _LOADS_INPUTS = (
-    "fltcond|CL",
-    "fltcond|q",
-    "fltcond|M",
-    "fltcond|h",
-    "ac|geom|wing|S_ref",
-    "ac|geom|wing|AR",
-    "ac|geom|wing|c4sweep",
-    "ac|geom|wing|taper",
-    "ac|aero|polar|e",
+    DYNAMIC_PRESSURE,
+    *(entry.variable for entry in LOADS_INPUTS.values() if entry.name != "CD0"),
 )
 
 
