@@ -8,7 +8,7 @@ import numpy as np
 import openmdao.api as om
 import pytest
 
-from cdadt.adapter.aircraft import JetTransportAircraft, aircraft_factory
+from cdadt.adapter.mission.aircraft import JetTransportAircraft, aircraft_factory
 from cdadt.adapter.trim import TRIM_INPUTS, TailSettings, TrimmedLoadsComp
 from cdadt.adapter.trim_relations import half_chord_sweep, lift_curve_slope, mean_aerodynamic_chord
 from cdadt.cases import CaseError, load_case, parse_case, read_case_table
@@ -123,11 +123,15 @@ def test_a_model_without_moment_gradients_is_refused_by_name():
 def test_a_trim_case_with_a_model_without_moments_is_refused_by_name_before_anything_is_built():
     from cdadt.adapter import Study
 
+    class NoMoments(PolarLoads):
+        model_name = "without_moments"
+        MOMENT_DEPENDS_ON = ()
+
     table = read_case_table()
     table["trim"] = {"cg": 0.3}
-    table["model"] = {"name": "korn_wave"}
-    with pytest.raises(CaseError, match=r"\[trim\].*'korn_wave' offers no pitching-moment gradients"):
-        Study(parse_case(table, "trimmed.toml"))
+    with pytest.raises(CaseError, match=r"\[trim\].*'without_moments' offers no pitching-moment gradients"):
+        Study(parse_case(table, "trimmed.toml"), model=NoMoments)
+    assert Study(parse_case(table, "trimmed.toml")).model is PolarLoads  # the polar has moment gradients
 
 
 @pytest.mark.parametrize(

@@ -1,6 +1,6 @@
 r"""Trimmed flight: the wing and the horizontal tail share the lift so that the moment about the CG vanishes.
 
-:class:`TrimmedLoadsComp` takes the place of :class:`~cdadt.adapter.component.AerodynamicLoadsComp`
+:class:`TrimmedLoadsComp` takes the place of :class:`~cdadt.adapter.mission.component.AerodynamicLoadsComp`
 in a trimmed mission. At every node, with the flight lift coefficient :math:`C_L` (on the wing's
 reference area :math:`S`), the CG :math:`h` and the wing's aerodynamic reference :math:`h_0 = 1/4`
 in mean aerodynamic chords :math:`\bar c` aft of the chord's leading edge, the tail arm
@@ -129,7 +129,7 @@ class TrimmedLoadsComp(om.ExplicitComponent):
 
     Notes
     -----
-    Inputs are :class:`~cdadt.adapter.component.AerodynamicLoadsComp`'s and :data:`TRIM_INPUTS`.
+    Inputs are :class:`~cdadt.adapter.mission.component.AerodynamicLoadsComp`'s and :data:`TRIM_INPUTS`.
     Outputs ``drag`` (N), ``CL_wing`` and ``CL_tail`` (on the tail's own area) carry partials;
     ``static_margin`` and ``neutral_point`` (mean aerodynamic chords) are for reporting only.
     """

@@ -173,15 +173,17 @@ def _evaluate(
         if callable(close):
             close()
     cl = np.asarray(condition.CL, dtype=float)
+    result: dict[str, Any]
     if getattr(model, "ROLE", "complete") != "complete":  # no induced drag: CL²/(π AR CD) is no span efficiency
-        return {"CD": [float(x) for x in cd], "e": [None] * len(cd), "error": None}
-    with np.errstate(divide="ignore", invalid="ignore"):
-        e = cl**2 / (math.pi * planform.aspect_ratio * cd)
-    result: dict[str, Any] = {
-        "CD": [float(x) for x in cd],
-        "e": [float(x) if c > 0.0 and math.isfinite(x) else None for c, x in zip(cl, e, strict=True)],
-        "error": None,
-    }
+        result = {"CD": [float(x) for x in cd], "e": [None] * len(cd), "error": None}
+    else:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            e = cl**2 / (math.pi * planform.aspect_ratio * cd)
+        result = {
+            "CD": [float(x) for x in cd],
+            "e": [float(x) if c > 0.0 and math.isfinite(x) else None for c, x in zip(cl, e, strict=True)],
+            "error": None,
+        }
     if centre:
         result["aerodynamic_center"] = centres
     return result

@@ -111,9 +111,9 @@ class AerodynamicLoads(abc.ABC):
     Subclasses set :attr:`model_name` and implement :meth:`build`, :meth:`coefficients` and
     :meth:`drag_gradients`; they narrow :attr:`DRAG_DEPENDS_ON` to what their drag really
     depends on, which is the sparsity the adapter declares. A model that can be trimmed also
-    declares :attr:`MOMENT_DEPENDS_ON` and implements :meth:`moment_gradients`. :meth:`drag` is final: a subclass
-    that overrides it is refused when the class is created, because it could report a drag
-    inconsistent with its own drag coefficient.
+    declares :attr:`MOMENT_DEPENDS_ON` and implements :meth:`moment_gradients`. :meth:`drag` is
+    final: a subclass that overrides it is refused when the class is created, because it could
+    report a drag inconsistent with its own drag coefficient.
 
     Two class attributes say what the model is, and both have defaults that keep a model
     written before them valid: :attr:`ROLE` (``"complete"``, or ``"increment"`` for a drag
