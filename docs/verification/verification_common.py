@@ -67,6 +67,7 @@ OUTPUTS: dict[str, tuple[str, ...]] = {
     "buildup_mission": ("buildup_mission.csv", "buildup_breakdown.csv", "buildup_mission.inc"),
     "optimize": ("optimize.csv", "optimize.png", "optimize.inc"),
     "provenance": ("provenance.inc",),
+    "conformance": ("conformance_coverage.csv", "conformance_evaluations.csv", "conformance.inc"),
 }
 """Every file each section writes into the output directory (the page may include any of them)."""
 
@@ -80,6 +81,7 @@ QUICK_SECTIONS = (
     "korn_oas",
     "drag_rise",
     "provenance",
+    "conformance",
 )
 """The sections ``--quick`` runs: all but the missions, each on a reduced study."""
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import re
 import subprocess
 import sys
@@ -57,10 +58,10 @@ def test_parse_band_reads_bands(entry, require, expected):
         ({}, "either", "x needs a lower or an upper limit"),
         ({"lower": 2, "upper": 1}, "both", "x: lower (2.0) must be below upper (1.0)"),
         ({"lower": 1, "upper": 1}, "both", "x: lower (1.0) must be below upper (1.0)"),
-        ({"lower": "1", "upper": 2}, "both", "x.lower must be a finite number, got '1'"),
-        ({"lower": float("nan"), "upper": 2}, "both", "x.lower must be a finite number"),
-        ({"lower": True, "upper": 2}, "both", "x.lower must be a finite number, got True"),
-        ({"lower": 1, "upper": 2, "units": ""}, "both", "x.units must be a non-empty string"),
+        ({"lower": "1", "upper": 2}, "both", "x.lower must be a number, got '1'"),
+        ({"lower": float("nan"), "upper": 2}, "both", "x.lower must be finite, got nan"),
+        ({"lower": True, "upper": 2}, "both", "x.lower must be a number, got True"),
+        ({"lower": 1, "upper": 2, "units": ""}, "both", "x.units must be a non-empty unit string"),
         ({"lower": 1, "upper": 2, "start": 1.5}, "both", "unknown key 'x.start'; allowed here: lower, upper, units"),
     ],
 )
@@ -83,8 +84,8 @@ def test_parse_band_refuses_bad_bands_by_name(entry, require, message):
         ("optimize.constraints.range={upper=3000}", "optimize.constraints.range is not a quantity"),
         ("optimize.constraints.span={}", "optimize.constraints.span needs a lower or an upper limit"),
         ("optimize.driver.optimizer='COBYLA'", "optimize.driver.optimizer must be one of SLSQP, trust-constr"),
-        ("optimize.driver.maxiter=0", "optimize.driver.maxiter must be a positive integer, got 0"),
-        ("optimize.driver.tol=-1", "optimize.driver.tol must be a positive number"),
+        ("optimize.driver.maxiter=0", "optimize.driver.maxiter must be an integer from 1 to 10000, got 0"),
+        ("optimize.driver.tol=-1", "optimize.driver.tol must be positive, got -1.0"),
         ("optimize.driver.design_scaling='log'", "optimize.driver.design_scaling must be one of band, none"),
         ("optimize.driver.seed=1", "unknown key 'optimize.driver.seed'"),
         ("optimize.start=1", "unknown key 'optimize.start'"),
@@ -144,7 +145,10 @@ def test_cli_rejects_a_bad_case_with_exit_1_before_flying(tmp_path):
     )
     assert completed.returncode == 1
     assert "optimize.driver.optimizer must be one of SLSQP, trust-constr, got 'nope'" in completed.stderr
-    assert completed.stdout == "" and "stage 1/3" not in completed.stderr
+    document = json.loads(completed.stdout)  # under --json a refusal is still one document
+    assert document["success"] is False and document["baseline"] is None
+    assert "optimize.driver.optimizer must be one of" in document["error"]
+    assert "stage 1/3" not in completed.stderr
 
 
 def test_wing_span_component_has_exact_partials():

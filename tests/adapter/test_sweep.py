@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import sqlite3
+import sys
 
 import numpy as np
 import openmdao.api as om
@@ -96,10 +97,10 @@ def test_case_file_section_is_read_with_the_optimize_band_syntax():
             "'ac|geom|wing|span' is not an aircraft input",
         ),
         ({"vary": {AR: {"lower": 10, "upper": 8, "n": 2}}}, "lower must be below upper"),
-        ({"vary": {AR: {"lower": 8, "upper": 10, "n": 0}}}, "sweep.vary.ac|geom|wing|AR.n must be a positive integer"),
+        ({"vary": {AR: {"lower": 8, "upper": 10, "n": 0}}}, "AR.n must be an integer from 2 to 100000, got 0"),
         ({"vary": {AR: {"lower": 8, "upper": 10, "values": [9]}}}, "give values or lower/upper/n, not both"),
         ({"vary": {AR: {"lower": 8, "upper": 10}}}, "needs n (the number of levels) or values"),
-        ({"vary": {AR: {"lower": 8, "upper": 10, "step": 1}}}, "unknown key sweep.vary.ac|geom|wing|AR.step"),
+        ({"vary": {AR: {"lower": 8, "upper": 10, "step": 1}}}, "unknown key 'sweep.vary.ac|geom|wing|AR.step'"),
         ({"design": "sobol", "vary": {AR: {"values": [9]}}}, "sweep.design must be one of full_factorial, lhs, list"),
         ({"design": "lhs", "vary": {AR: {"lower": 8, "upper": 10}}}, "needs sweep.samples"),
         ({"design": "lhs", "samples": 4, "vary": {AR: {"values": [8, 9]}}}, "a Latin hypercube samples lower..upper"),
@@ -148,7 +149,7 @@ def test_vary_option():
     for bad, message in [
         ("ac|geom|wing|AR", "expects NAME=LOW:HIGH:N"),
         ("ac|geom|wing|AR=8:x:3", "upper must be a number, got 'x'"),
-        ("ac|geom|wing|AR=8:11:2.5", "n must be a number"),
+        ("ac|geom|wing|AR=8:11:2.5", "N must be a whole number of levels, got .2.5."),
         ("AR=8:11:3", "'AR' is not an aircraft input"),
     ]:
         with pytest.raises(CaseError, match=message):
@@ -296,7 +297,10 @@ def test_jobs_without_mpi_runs_serially_and_says_so(monkeypatch, capsys):
 
     real = importlib.util.find_spec
     monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "mpi4py" else real(name, *a))
-    assert sweep_command._relaunch(4) is None
+    from cdadt.cli._mpi_launch import launch
+    from cdadt.cli._output import Output
+
+    assert launch(4, ["sweep"], Output(sys.stdout, False), sweep_command.say) is None
     assert (
         "--jobs 4: MPI is not installed (pip install 'cdadt[mpi]'), so the sweep runs serially"
         in capsys.readouterr().err

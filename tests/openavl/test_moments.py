@@ -101,12 +101,12 @@ def test_moment_gradients_cost_three_more_adjoints_only_when_asked(workspace):
     built = _built(OpenAVLLoads, workspace, planform)
     built.drag_gradients(condition, planform)
     key = (planform.key, (6, 20), tuple(OpenAVLLoads.options["mach_samples"]))
-    assert workspace._planforms[key].moment_gradients is None
+    assert workspace._planforms.get(key, derivatives=True).moment_gradients is None
     built.moment_gradients(condition, planform)
-    entry = workspace._planforms[key]
+    entry = workspace._planforms.get(key, derivatives=True)
     assert entry.moment_gradients is not None and entry.planform_gradients is not None
     built.drag_gradients(condition, planform)
-    assert workspace._planforms[key] is entry  # the richer solve serves the drag too
+    assert workspace._planforms.get(key, derivatives=True) is entry  # the richer solve serves the drag too
 
 
 def test_a_buildup_reports_the_lattices_moment(workspace):

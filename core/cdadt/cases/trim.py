@@ -21,7 +21,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from cdadt.cases.case import CaseError
+from cdadt.cases.errors import CaseError
 
 __all__ = ["TrimSettings", "parse_trim"]
 

@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import json
-import math
 import sys
 import warnings
 from typing import TYPE_CHECKING, Any, TextIO
@@ -24,6 +22,9 @@ if TYPE_CHECKING:
 
 NOT_CONVERGED = 3
 """Exit status of a mission that ran and did not converge."""
+
+GRADIENTS_WRONG = 4
+"""Exit status of ``--check`` when a gradient of the model is off at the flown points."""
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -40,42 +41,44 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of the summary")
     parser.add_argument("--plot", metavar="FILE", help="write the mission profile (altitude, Mach, CL, drag) to FILE")
     parser.add_argument("--verbose", action="store_true", help="show the Newton solver's iterations on stderr")
-    parser.set_defaults(func=run)
+    parser.add_argument(
+        "--check",
+        action="store_true",
+        help="after the mission, compare the model's drag gradients with finite differences at every node it flew "
+        f"and report the worst error (exit {GRADIENTS_WRONG} if beyond the conformance tolerance)",
+    )
+    parser.set_defaults(func=run, refusal=refusal)
 
 
 def run(args: argparse.Namespace) -> int:
     """Validate the case, fly it, report; return the exit status.
 
-    Under ``--json`` a case that cannot be run still prints its one JSON document (results
-    ``null``, ``error`` the reason) before the error propagates to the usual one-line message
-    and exit status 1.
+    Under ``--json`` a case that cannot be run still gets its one JSON document (results
+    ``null``, ``error`` the reason, see :func:`refusal`), printed by :func:`cdadt.cli.main`.
     """
     # OpenMDAO and OpenConcept print to stdout (solver iterations, surrogate training notes,
     # even on import): everything but the result goes to stderr.
     stdout = sys.stdout
     # Both for this command only: what it changes about output and warnings ends with it.
     with contextlib.redirect_stdout(sys.stderr), warnings.catch_warnings():
-        try:
-            return _run(args, stdout)
-        except Exception as exc:  # an interrupt prints nothing on stdout (exit 130, see cdadt.cli)
-            if args.json:
-                print(json.dumps(_refusal(args, exc), allow_nan=False), file=stdout, flush=True)
-            raise
+        return _run(args, stdout)
 
 
 def _run(args: argparse.Namespace, stdout: TextIO) -> int:
-    from cdadt.cases import load_case
+    from cdadt.cli._case_arguments import load_from_arguments
 
-    case = load_case(args.case, model=args.model, settings=args.settings)
+    loaded = load_from_arguments(args)
+    case = loaded.case
     from cdadt.provenance import build_provenance
 
     provenance = build_provenance(case, command=getattr(args, "command_line", None))
     plot_path = None
     if args.plot:
-        # Refuse an unwritable path or an unknown format now, not after the whole mission.
-        from cdadt.adapter.plots.profile import check_plot_path
+        # Refuse an unwritable path, a device or an unknown format now, not after the whole mission.
+        from cdadt.cli._paths import check_distinct, plot_file
 
-        plot_path = check_plot_path(args.plot)
+        plot_path = plot_file("--plot", args.plot)
+        check_distinct([("CASE", loaded.source), ("--plot", plot_path)])
 
     def progress(line: str) -> None:
         print(f"cdadt: {line}", file=sys.stderr, flush=True)
@@ -94,37 +97,69 @@ def _run(args: argparse.Namespace, stdout: TextIO) -> int:
 
         progress(f"wrote {plot_profile(result, plot_path, title=case.title or None)}")
 
+    checked = _flown_check(study, progress) if args.check and result.converged else None
     if args.json:
-        document = {**_json_safe(result.as_dict()), "error": None, "provenance": provenance}
-        print(json.dumps(document, allow_nan=False), file=stdout)
+        document = {**result.as_dict(), "error": None, "provenance": provenance}
+        if args.check:
+            document["check"] = checked
+        args.output.document(document)
     else:
         print(_summary(result), file=stdout)
+        if checked is not None:
+            print(_check_summary(checked), file=stdout)
     if not result.converged:
         print(f"cdadt: {result.message}", file=sys.stderr)
         if result.diagnosis is not None:
             print(f"cdadt: what to change: {result.diagnosis.advice}", file=sys.stderr)
         return NOT_CONVERGED
+    if checked is not None and not checked["passed"]:
+        print(f"cdadt: the model's gradient is off at the flown points: {checked['where']}", file=sys.stderr)
+        return GRADIENTS_WRONG
     return 0
 
 
-def _refusal(args: argparse.Namespace, exc: Exception) -> dict[str, Any]:
+def _flown_check(study: Any, progress: Any) -> dict[str, Any]:
+    """Return the worst gradient error of the study's model at the nodes its mission flew."""
+    from cdadt.adapter import flown_conditions
+    from cdadt.conformance import GRADIENT_RTOL
+    from cdadt.conformance.case_panel import flown_gradient_errors
+
+    flown = flown_conditions(study.problem)
+    nodes = sum(len(phase.condition) for phase in flown.phases)
+    progress(f"checking the drag gradients at the {nodes} flown nodes ({len(flown.phases)} phases)")
+    errors = flown_gradient_errors(study.model, flown)
+    worst = max(errors.values(), key=lambda found: found.error, default=None)
+    return {
+        "worst_error": None if worst is None else worst.error,
+        "tolerance": GRADIENT_RTOL,
+        "passed": worst is None or worst.error <= GRADIENT_RTOL,
+        "gradient": None if worst is None else worst.name,
+        "where": None if worst is None else worst.where,
+        "nodes": nodes,
+        "by_name": {name: found.error for name, found in errors.items()},
+    }
+
+
+def _check_summary(checked: dict[str, Any]) -> str:
+    if checked["worst_error"] is None:
+        return "gradient check              no declared gradient"
+    verdict = "within" if checked["passed"] else "BEYOND"
+    return (
+        f"worst gradient error        {checked['worst_error']:.2g} (d CD/d {checked['gradient']}, {verdict} the "
+        f"tolerance {checked['tolerance']:g}) at {checked['nodes']} flown nodes\n"
+        f"  at {checked['where']}"
+    )
+
+
+def refusal(args: argparse.Namespace, error: str) -> dict[str, Any]:
     """Return the JSON document of a run that could not start or finish: no results, the error."""
     from cdadt.adapter.solve.result import StudyResult
-
-    document: dict[str, Any] = dict.fromkeys(StudyResult.SUMMARY_KEYS)
-    document.update(model=args.model, converged=False, error=str(exc))
     from cdadt.provenance import build_provenance
 
+    document: dict[str, Any] = dict.fromkeys(StudyResult.SUMMARY_KEYS)
+    document.update(model=args.model, converged=False, error=error)
     document["provenance"] = build_provenance(command=getattr(args, "command_line", None))
     return document
-
-
-def _json_safe(summary: dict[str, Any]) -> dict[str, Any]:
-    """Return ``summary`` with every non-finite number ``None``."""
-    # A diverged mission can leave NaN, which is not JSON; null says "no number" in JSON's terms.
-    return {
-        key: None if isinstance(value, float) and not math.isfinite(value) else value for key, value in summary.items()
-    }
 
 
 def _summary(result: StudyResult) -> str:

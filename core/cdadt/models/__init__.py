@@ -18,7 +18,9 @@ API_VERSION: tuple[int, int] = (1, 1)
 name); a major increase may remove or change, and only what was deprecated for at least one
 minor release before. See "Stability" in the documentation's *Writing a model*. A model states
 the version it was written against in :attr:`AerodynamicLoads.REQUIRES_API`; discovery refuses
-one written for a newer API.
+one written for a newer API. 1.1 added :attr:`AerodynamicLoads.REQUIRES_API`,
+:attr:`AerodynamicLoads.ROLE`, :attr:`AerodynamicLoads.CHECK_OPTIONS` and the checks of
+:data:`cdadt.conformance.suite.INTRODUCED`.
 """
 
 __all__ = [

@@ -4,8 +4,8 @@ The wing is stated once, by :meth:`cdadt.models.TrapezoidalPlanform.geometry` (q
 sweep, straight taper): this module only places the mesh points on it. The mesh is the port
 half wing OpenAeroStruct expects with ``symmetry=True``: shape ``(chordwise + 1, spanwise + 1,
 3)``, leading edge first, tip (``y = -b/2``) first and root (``y = 0``) last, flat in ``z = 0``.
-Written against an injected array module so that ``jax.jacfwd`` differentiates the same
-statement the solve uses.
+Written against an injected array module so that forward mode
+(:func:`cdadt.models.forward.jacobian`) differentiates the same statement the solve uses.
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from cdadt.models import TrapezoidalPlanform
+from cdadt.models.forward import FORWARD, jacobian
 
 __all__ = ["SPACINGS", "mesh_jacobian", "moment_reference", "reference_jacobian", "spanwise_stations", "wing_mesh"]
 
@@ -55,21 +56,12 @@ def wing_mesh(
 
 
 def mesh_jacobian(planform: TrapezoidalPlanform, chordwise: int, spanwise: int, spacing: str) -> np.ndarray:
-    """Return d(mesh)/d(area, AR, sweep, taper), shape ``(mesh.size, 4)``, by ``jax.jacfwd``.
-
-    Evaluated eagerly: it is needed once per geometry, beside many lattice solves, and compiling
-    it would cost more than every later call saves.
-    """
-    import jax
-    import jax.numpy as jnp
-    from jax.experimental import enable_x64
+    """Return d(mesh)/d(area, AR, sweep, taper), shape ``(mesh.size, 4)``, exactly, in forward mode."""
 
     def mesh_of(numbers: Any) -> Any:
-        return wing_mesh(numbers[0], numbers[1], numbers[2], numbers[3], chordwise, spanwise, spacing, arrays=jnp)
+        return wing_mesh(numbers[0], numbers[1], numbers[2], numbers[3], chordwise, spanwise, spacing, arrays=FORWARD)
 
-    with enable_x64():
-        jacobian = jax.jacfwd(mesh_of)(np.asarray(planform.key, dtype=np.float64))
-        return np.asarray(jacobian, dtype=float).reshape(-1, 4)
+    return jacobian(mesh_of, np.asarray(planform.key, dtype=np.float64)).reshape(-1, 4)
 
 
 def moment_reference(
@@ -81,28 +73,27 @@ def moment_reference(
     leading edge at the origin). OpenAeroStruct divides its ``CM`` by its own estimate of the
     mean aerodynamic chord, :math:`\sum_k \bar c_k^2\, w_k / S` over the mesh's strips (mean
     chord :math:`\bar c_k`, width :math:`w_k`); ``ratio`` is that over the planform's, which
-    turns its ``CM`` into the planform's Cm. Written against ``arrays`` so that ``jax.jacfwd``
-    differentiates it.
+    turns its ``CM`` into the planform's Cm. The strips' chords are linear in the stations, so the
+    sum is three constant sums of the stations times powers of the chords. Written against
+    ``arrays`` so that :func:`cdadt.models.forward.jacobian` differentiates it.
     """
     g = TrapezoidalPlanform.geometry(area, aspect_ratio, sweep, taper, arrays=arrays)
     eta = spanwise_stations(spanwise, spacing)
-    chord = g["root_chord"] + (g["tip_chord"] - g["root_chord"]) * eta
-    strip_chord = 0.5 * (chord[1:] + chord[:-1])
-    widths = g["semi_span"] * np.abs(np.diff(eta))
-    estimate = 2.0 * arrays.sum(strip_chord**2 * widths) / area
+    widths = np.abs(np.diff(eta))  # of the semi-span
+    middles = 0.5 * (eta[1:] + eta[:-1])
+    sums = [float(np.sum(middles**power * widths)) for power in (0, 1, 2)]
+    change = g["tip_chord"] - g["root_chord"]
+    squares = g["root_chord"] ** 2 * sums[0] + 2.0 * g["root_chord"] * change * sums[1] + change**2 * sums[2]
+    estimate = 2.0 * g["semi_span"] * squares / area
     zero = 0.0 * g["span"]
     quarter = g["mac_leading_edge"] + 0.25 * g["mean_aerodynamic_chord"]
     return arrays.stack([quarter, zero, zero, estimate / g["mean_aerodynamic_chord"]])
 
 
 def reference_jacobian(planform: TrapezoidalPlanform, spanwise: int, spacing: str) -> np.ndarray:
-    """Return d(:func:`moment_reference`)/d(area, AR, sweep, taper), shape ``(4, 4)``, by ``jax.jacfwd``."""
-    import jax
-    import jax.numpy as jnp
-    from jax.experimental import enable_x64
+    """Return d(:func:`moment_reference`)/d(area, AR, sweep, taper), shape ``(4, 4)``, exactly, in forward mode."""
 
     def reference_of(numbers: Any) -> Any:
-        return moment_reference(numbers[0], numbers[1], numbers[2], numbers[3], spanwise, spacing, arrays=jnp)
+        return moment_reference(numbers[0], numbers[1], numbers[2], numbers[3], spanwise, spacing, arrays=FORWARD)
 
-    with enable_x64():
-        return np.asarray(jax.jacfwd(reference_of)(np.asarray(planform.key, dtype=np.float64)), dtype=float)
+    return np.asarray(jacobian(reference_of, np.asarray(planform.key, dtype=np.float64)), dtype=float).reshape(4, 4)

@@ -35,7 +35,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["MachSpline", "even_polar", "even_polar_sensitivity", "odd_polar", "odd_polar_sensitivity"]
+__all__ = [
+    "MachSpline",
+    "even_polar",
+    "even_polar_sensitivity",
+    "odd_polar",
+    "odd_polar_sensitivity",
+    "power_coefficients",
+    "powers",
+]
 
 
 def _basis(nodes: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -129,6 +137,26 @@ def odd_polar_sensitivity(
     per_moment = 1.0 / cl_samples
     per_lift = cm_samples / cl_samples**2 + 2.0 * cl_samples * (node_slope @ ratio)
     return cl[:, None] * basis, per_moment, per_lift
+
+
+def power_coefficients(cl_samples: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """Return the coefficients in powers of ``s = CL**2`` of the even polar through the samples.
+
+    The same polynomial as :func:`even_polar`'s Lagrange form, ``sum_d c_d s^d`` for ``d = 1..n``
+    (no constant: it passes through the origin), solved for once per geometry so that evaluating
+    it at the many points of a mission costs a few products. ``values`` of shape ``(n, ...)``
+    (drags, or their derivatives: the map is linear) give coefficients of the same shape.
+    """
+    nodes = np.asarray(cl_samples, dtype=float) ** 2
+    vandermonde = nodes[:, None] ** np.arange(1, len(nodes) + 1)[None, :]
+    return np.linalg.solve(vandermonde, np.asarray(values, dtype=float))
+
+
+def powers(cl: np.ndarray, degree: int) -> tuple[np.ndarray, np.ndarray]:
+    """Return ``s^d`` and its CL derivative ``2 d CL s^(d-1)`` for ``d = 1..degree``, each ``(points, degree)``."""
+    s = cl * cl
+    exponents = np.arange(1, degree + 1)
+    return s[:, None] ** exponents[None, :], (2.0 * exponents)[None, :] * cl[:, None] * s[:, None] ** (exponents - 1)
 
 
 @dataclass(frozen=True)

@@ -19,14 +19,14 @@ Between Mach samples the polar coefficients are interpolated by the polynomial i
 dCD/dM within 2e-5 of the lattice's exact derivative (relative to its largest value). The Mach derivative
 reported is the interpolant's, so it is the exact derivative of the reported drag. Planform derivatives come from
 optvl's adjoint with respect to section chords, leading edges and reference data, chained
-through :meth:`~cdadt.models.TrapezoidalPlanform.geometry` differentiated by ``jax.jacfwd``.
-The moment's derivatives are made the same way, from the adjoints of the moment and the
-near-field lift, asked for only when :meth:`OpenAVLLoads.moment_gradients` is.
+through :meth:`~cdadt.models.TrapezoidalPlanform.geometry` differentiated in forward mode
+(:func:`cdadt.models.forward.jacobian`). The moment's derivatives are made the same way, from the
+adjoints of the moment and the near-field lift, asked for only when
+:meth:`OpenAVLLoads.moment_gradients` is.
 """
 
 from __future__ import annotations
 
-from collections import OrderedDict
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
@@ -36,7 +36,9 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from cdadt.models import AeroCoefficients, AerodynamicLoads, FlightCondition, LoadsError, Planform, TrapezoidalPlanform
+from cdadt.models.forward import FORWARD, jacobian
 from cdadt.models.section_moment import wing_zero_lift_moment
+from cdadt.models.store import SolvedStore
 from cdadt.models.validation import finite_float, finite_vector, per_point
 from cdadt_openavl import lattice
 from cdadt_openavl.lattice import HalfWing, LatticeEngine, LatticeError, Polar
@@ -60,7 +62,7 @@ def lattice_inputs(area: Any, aspect_ratio: Any, sweep: Any, taper: Any, arrays:
     """Return the half wing's engine inputs from the four planform numbers, in ``arrays``.
 
     The one place the planform becomes a lattice: evaluated with numpy for the solve and with
-    ``jax.numpy`` for its Jacobian. Reference area, span and mean aerodynamic chord are the
+    :data:`cdadt.models.forward.FORWARD` for its Jacobian. Reference area, span and mean aerodynamic chord are the
     planform's own; the moment reference is the quarter point of the mean aerodynamic chord.
     """
     g = TrapezoidalPlanform.geometry(area, aspect_ratio, sweep, taper, arrays=arrays)
@@ -117,9 +119,7 @@ def _chained(polars: Sequence[Polar], terms: Sequence[str], geometry: np.ndarray
 
 
 def _planform_inputs(planform_vector: Any) -> dict[str, Any]:
-    import jax.numpy as jnp
-
-    return lattice_inputs(*(planform_vector[i] for i in range(len(_PLANFORM_NAMES))), arrays=jnp)
+    return lattice_inputs(*(planform_vector[i] for i in range(len(_PLANFORM_NAMES))), arrays=FORWARD)
 
 
 @dataclass(frozen=True)
@@ -153,15 +153,21 @@ class LatticeWorkspace:
 
     Holds one :class:`~cdadt_openavl.lattice.LatticeEngine` — one reusable optvl solver per
     lattice density, updated in place, and the solved polars keyed by geometry, Mach sample and
-    density — and the last planforms solved at all samples, with their planform gradients, so
-    that the many evaluations of a mission at one geometry cost a lookup. Create one per study
-    with :meth:`OpenAVLLoads.new_workspace` and hand it to every build.
+    density — and the planforms solved at all samples (a :class:`~cdadt.models.store.SolvedStore`:
+    the last ``planforms`` solved with their planform gradients and, apart, the last
+    ``planforms`` solved for values only), so that the many evaluations of a study at one
+    geometry cost a lookup, and the wings a finite difference or a line search visits never push
+    out the ones whose derivatives were solved. Create one per study with
+    :meth:`OpenAVLLoads.new_workspace` and hand it to every build; one store handed to several
+    studies or checks serves each wing it holds to all of them.
     """
 
-    def __init__(self, cache_size: int = 256, planforms: int = 16) -> None:
+    def __init__(self, cache_size: int = 256, planforms: int = 64) -> None:
         self.engine = LatticeEngine(cache_size=cache_size)
-        self._planforms: OrderedDict[tuple, SolvedPlanform] = OrderedDict()
-        self._planforms_kept = planforms
+        self._planforms = SolvedStore(planforms)
+
+    def __len__(self) -> int:
+        return len(self._planforms)
 
     def solved(
         self, planform: TrapezoidalPlanform, options: Mapping[str, Any], derivatives: bool, moments: bool = False
@@ -179,13 +185,8 @@ class LatticeWorkspace:
         density = (options["chordwise_panels"], options["spanwise_panels"])
         key = (planform.key, density, tuple(options["mach_samples"]))
         moments = moments and derivatives
-        hit = self._planforms.get(key)
-        if (
-            hit is not None
-            and (hit.planform_gradients is not None or not derivatives)
-            and (hit.moment_gradients is not None or not moments)
-        ):
-            self._planforms.move_to_end(key)
+        hit = self._planforms.get(key, derivatives)
+        if hit is not None and (hit.moment_gradients is not None or not moments):
             return hit
         wing = HalfWing(**lattice_inputs(*planform.key))
         if derivatives:
@@ -197,33 +198,26 @@ class LatticeWorkspace:
             polars = tuple(self.engine.solve(wing, mach, *density) for mach in options["mach_samples"])
         gradients = moment_gradients = None
         if derivatives:
-            jacobian = self.geometry_jacobian(planform)
+            inputs_jacobian = self.geometry_jacobian(planform)
             # Rows of the flattened engine inputs, in the order their partials are flattened.
             geometry = np.concatenate(
-                [np.reshape(jacobian[name], (-1, len(_PLANFORM_NAMES))) for name in _GEOMETRY_INPUTS]
+                [np.reshape(inputs_jacobian[name], (-1, len(_PLANFORM_NAMES))) for name in _GEOMETRY_INPUTS]
             )
             gradients = _chained(polars, _DRAG_TERMS, geometry)
             if moments:
                 moment_gradients = _chained(polars, MOMENT_TERMS, geometry)
         terms = {term: np.array([getattr(polar, term) for polar in polars]) for term in _POLAR_TERMS}
-        entry = self._planforms[key] = SolvedPlanform(polars, MappingProxyType(terms), gradients, moment_gradients)
-        self._planforms.move_to_end(key)
-        while len(self._planforms) > self._planforms_kept:
-            self._planforms.popitem(last=False)
+        entry = SolvedPlanform(polars, MappingProxyType(terms), gradients, moment_gradients)
+        self._planforms.put(key, entry, derivatives)
         return entry
 
     def geometry_jacobian(self, planform: TrapezoidalPlanform) -> dict[str, np.ndarray]:
         """Return d(engine input)/d(area, AR, sweep, taper), each of shape ``input.shape + (4,)``.
 
-        Evaluated eagerly (no ``jax.jit``): it is needed once per geometry, next to a lattice
-        solve, and compiling it would cost more than every later call saves.
+        Forward mode through the same statement the solve uses (:func:`lattice_inputs`), exact
+        and far cheaper than the lattice solve beside it.
         """
-        import jax
-        from jax.experimental import enable_x64
-
-        with enable_x64():
-            jacobian = jax.jacfwd(_planform_inputs)(np.asarray(planform.key, dtype=np.float64))
-            return {name: np.asarray(value, dtype=float) for name, value in jacobian.items()}
+        return jacobian(_planform_inputs, np.asarray(planform.key, dtype=np.float64))
 
     def close(self) -> None:
         """Release the solvers' temporary files now rather than at exit."""
@@ -269,6 +263,23 @@ class OpenAVLLoads(AerodynamicLoads):
         "mach_samples": lattice.chebyshev_samples(0.0, lattice.MACH_MAX, 9),
         "section_cm0": 0.0,
     }
+    CHECK_OPTIONS: ClassVar[tuple[Mapping[str, Any], ...]] = (
+        # A coarse lattice interpolated from five samples over a narrower range: other panel counts,
+        # another polynomial in beta, an envelope that ends below the panel's Mach 0.9.
+        {"chordwise_panels": 3, "spanwise_panels": 8, "mach_samples": lattice.chebyshev_samples(0.0, 0.85, 5)},
+    )
+    ENVELOPE: ClassVar[Mapping[str, tuple[float, float]]] = MappingProxyType({"mach": (0.0, lattice.MACH_MAX)})
+    """The Mach numbers solved: from the first to the last of ``mach_samples`` (outside, a LoadsError)."""
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        # configured() makes a subclass per option set: its envelope is its own Mach samples' range.
+        samples = cls.options["mach_samples"]
+        try:
+            low, high = float(samples[0]), float(samples[-1])
+        except (TypeError, ValueError, IndexError):
+            return  # not a sequence of numbers: check_options refuses it by name when the model is built
+        cls.ENVELOPE = MappingProxyType({"mach": (low, high)})
 
     def __init__(self, zero_lift_drag: ArrayLike, workspace: LatticeWorkspace) -> None:
         self._zero_lift_drag = finite_vector("zero_lift_drag", zero_lift_drag, LoadsError)

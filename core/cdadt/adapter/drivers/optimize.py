@@ -236,10 +236,12 @@ class OptimizationStudy:
         ran = bool(evaluations)
         scipy_result = driver.scipy_result if ran else None
         objective_units = OBJECTIVES[settings.objective]
-        initial_objective = float(problem.get_val(response_path(settings.objective), units=objective_units).item())
+        # The baseline's objective, only if its mission converged: an unconverged iterate is not a number.
+        key = objective_result(settings.objective).key
+        initial_objective = getattr(baseline, key) if baseline.converged else math.nan
         if ran:
             initial_objective = evaluations[0].objective
-        final_objective = math.nan if optimum is None else getattr(optimum, objective_result(settings.objective).key)
+        final_objective = math.nan if optimum is None else getattr(optimum, key)
         kkt = kkt_residual(problem) if ran and optimum is not None else (math.nan, math.nan)
         return OptimizationResult(
             model=self.model.model_name,

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -22,14 +23,17 @@ from openmdao.drivers.doe_generators import DOEGenerator
 
 from cdadt.adapter.drivers.provenance_record import record_provenance
 from cdadt.adapter.drivers.sweep_plan import PointResult, SweepPlan
+from cdadt.cases import CaseError
 from cdadt.cases.sweep import RESULTS, SweepBand
 from cdadt.schema import RESULTS as SCHEMA_RESULTS
 from cdadt.schema import SPAN_KEY
 
 __all__ = [
+    "PLAN_FILE",
     "POINT",
     "PendingPoints",
     "SweepPointComp",
+    "check_record",
     "comm_self",
     "doe_problem",
     "parts_directory",
@@ -42,7 +46,11 @@ __all__ = [
 POINT = "point"
 """The design variable holding a point's index in the design: how a record names its points."""
 
+PLAN_FILE = "plan.json"
+"""The plan's file name in a record's ``.parts`` directory."""
+
 _UNITS = {**{key: entry.units for key, entry in SCHEMA_RESULTS.items()}, SPAN_KEY: "m"}
+_SEGMENT = re.compile(r"segment-(\d+)\.rank-(\d+)\.db")
 
 
 class SweepPointComp(om.ExplicitComponent):
@@ -170,19 +178,25 @@ def read_points(paths: Sequence[Path], bands: Sequence[SweepBand]) -> dict[int, 
             # Killed while the database was being created: nothing was finished in it.
             continue
         for recorded in cases:
-            outputs = recorded.outputs
-            point = round(float(outputs[POINT].item()))
-            if round(float(outputs["finished_point"].item())) != point or point in found:
-                continue
-            found[point] = PointResult(
-                point=point,
-                inputs={band.name: float(outputs[band.name].item()) for band in bands},
-                values={key: float(outputs[key].item()) for key in RESULTS},
-                converged=bool(outputs["converged"].item()),
-                wall_time_s=float(outputs["wall_time_s"].item()),
-                message=str(outputs["message"]),
-                diagnosis=str(outputs["diagnosis"]),
-            )
+            try:
+                outputs = recorded.outputs
+                point = round(float(outputs[POINT].item()))
+                if round(float(outputs["finished_point"].item())) != point or point in found:
+                    continue
+                found[point] = PointResult(
+                    point=point,
+                    inputs={band.name: float(outputs[band.name].item()) for band in bands},
+                    values={key: float(outputs[key].item()) for key in RESULTS},
+                    converged=bool(outputs["converged"].item()),
+                    wall_time_s=float(outputs["wall_time_s"].item()),
+                    message=str(outputs["message"]),
+                    diagnosis=str(outputs["diagnosis"]),
+                )
+            except (KeyError, AttributeError, TypeError, ValueError) as exc:
+                raise CaseError(
+                    f"{path} does not record this sweep's points ({type(exc).__name__}: {exc}): it belongs to "
+                    f"another sweep or is damaged; move it out of {path.parent} to resume"
+                ) from None
     return found
 
 
@@ -194,7 +208,9 @@ def parts_directory(record: Path) -> Path:
 def segment_files(record: Path) -> list[Path]:
     """Return the run segments' databases of a record, oldest first."""
     parts = parts_directory(record)
-    return sorted(parts.glob("segment-*.rank-*.db"), key=segment_order) if parts.is_dir() else []
+    if not parts.is_dir():
+        return []
+    return sorted((path for path in parts.iterdir() if _SEGMENT.fullmatch(path.name)), key=segment_order)
 
 
 def write_record(
@@ -221,8 +237,53 @@ def write_record(
 
 def segment_order(path: Path) -> tuple[int, int]:
     """Return (segment, rank) of a run segment's database, ``segment-K.rank-R.db``."""
-    segment, rank = path.name.removesuffix(".db").split(".")
-    return int(segment.removeprefix("segment-")), int(rank.removeprefix("rank-"))
+    segment, rank = _SEGMENT.fullmatch(path.name).groups()  # type: ignore[union-attr]
+    return int(segment), int(rank)
+
+
+def check_record(record: Path, *, resume: bool) -> SweepPlan | None:
+    """Refuse a record a new sweep cannot write, or one ``--resume`` cannot finish; return a resumed plan.
+
+    Raises
+    ------
+    CaseError
+        Naming the record and what is wrong: a sweep already there (a new sweep), no plan or a
+        damaged or foreign one (a resume), a directory, a file that is not a sweep's, a
+        directory that does not exist or cannot be written.
+    """
+    record = Path(record)
+    option = "--resume" if resume else "--record"
+    if record.is_dir() or record.name in ("", ".", ".."):
+        raise CaseError(f"{option} {record} is a directory; give the record's file name")
+    parts = parts_directory(record)
+    plan_file = parts / PLAN_FILE
+    if resume:
+        if not plan_file.is_file():
+            raise CaseError(
+                f"--resume {record}: no sweep plan at {plan_file}; was the sweep started with --record {record}?"
+            )
+        try:
+            return SweepPlan.load(plan_file)
+        except CaseError as exc:
+            raise CaseError(f"--resume {record}: {exc}") from None
+    if plan_file.exists():
+        raise CaseError(
+            f"{record} already has a sweep: finish it with --resume {record}, or remove {record} and {parts}"
+        )
+    if record.exists() or record.is_symlink():
+        kind = "a regular file" if record.is_file() else "not a regular file (a device, FIFO or socket)"
+        raise CaseError(
+            f"--record {record} exists and is {kind} without a sweep plan beside it ({plan_file}): "
+            "not a sweep record; give another --record"
+        )
+    if parts.exists():
+        raise CaseError(f"--record {record}: {parts} exists without a sweep plan; remove it or give another --record")
+    folder = record.parent
+    if not folder.is_dir():
+        raise CaseError(f"--record {record}: the directory {str(folder)!r} does not exist")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise CaseError(f"--record {record} cannot be written (permission denied in {str(folder)!r})")
+    return None
 
 
 def comm_self() -> Any:
