@@ -18,20 +18,19 @@ from collections.abc import Mapping
 import numpy as np
 
 from cdadt.conformance.behaviour_checks import POINTWISE_RTOL
-from cdadt.conformance.differences import EFFECT_STEP, GRADIENT_RTOL, RELATIVE_STEPS, input_value, reference_magnitude
-from cdadt.conformance.evaluation import build, coefficients_of, fail
-from cdadt.conformance.outcomes import CheckSkipped, Measurement
-from cdadt.conformance.panel import (
-    CHECKED_NAMES,
-    LOWER_BOUNDS,
-    NAME_SCALES,
-    PANEL_SPAN_EFFICIENCY,
-    PANEL_ZERO_LIFT_DRAG,
-    PanelWing,
-    envelope_wings,
-    panel_wings,
+from cdadt.conformance.differences import (
+    EFFECT_STEP,
+    GRADIENT_RTOL,
+    RELATIVE_STEPS,
+    domain,
+    input_value,
+    reference_magnitude,
+    with_input,
 )
-from cdadt.models import AerodynamicLoads, FlightCondition, Planform, TrapezoidalPlanform, contract
+from cdadt.conformance.evaluation import build, build_wing, coefficients_of, fail
+from cdadt.conformance.outcomes import CheckSkipped, Measurement
+from cdadt.conformance.panel import CHECKED_NAMES, NAME_SCALES, PanelWing, envelope_wings, panel_wings
+from cdadt.models import AerodynamicLoads, FlightCondition, Planform, contract
 
 __all__ = [
     "CM_FLOOR",
@@ -50,8 +49,6 @@ CM_FLOOR = 1e-4
 On the B738 wing it is the moment a tail lift coefficient of about 2.5e-5 balances: far below
 anything trim or a static margin can resolve, and far above a solver's rounding.
 """
-
-_PLANFORM_FIELDS = {"area": "area", "AR": "aspect_ratio", "sweep": "sweep", "taper": "taper"}
 
 
 def _declared(model: type[AerodynamicLoads]) -> tuple[str, ...]:
@@ -102,54 +99,39 @@ def _moment_gradients_of(
     return {name: np.asarray(value, dtype=float) for name, value in result.items()}
 
 
-def _moment_with(
-    model: type[AerodynamicLoads],
-    planform: TrapezoidalPlanform,
-    condition: FlightCondition,
-    name: str,
-    value: np.ndarray,
-    workspace: object,
-) -> np.ndarray:
-    """Return Cm at every point with input ``name`` set to ``value``; the model is rebuilt."""
-    span_efficiency, zero_lift_drag = PANEL_SPAN_EFFICIENCY, PANEL_ZERO_LIFT_DRAG
-    if name in ("CL", "mach", "altitude"):
-        condition = condition.replace(**{name: value})
-    elif name == "e":
-        span_efficiency = float(value)
-    elif name == "CD0":
-        zero_lift_drag = float(value)
-    else:
-        numbers = {field: getattr(planform, field) for field in _PLANFORM_FIELDS.values()}
-        numbers[_PLANFORM_FIELDS[name]] = float(value)
-        planform = TrapezoidalPlanform(**numbers)
-    built = build(model, planform, span_efficiency=span_efficiency, zero_lift_drag=zero_lift_drag, workspace=workspace)
-    return np.array(coefficients_of(built, condition, planform).Cm, dtype=float)
+def _moment_with(model: type[AerodynamicLoads], wing: PanelWing, name: str, value: np.ndarray, workspace: object):
+    """Return Cm at every point of ``wing`` with input ``name`` set to ``value``; the model is rebuilt."""
+    changed = with_input(wing, name, value)
+    built = build_wing(model, changed, workspace)
+    return np.array(coefficients_of(built, changed.condition, changed.planform).Cm, dtype=float)
 
 
 def moment_difference(
     model: type[AerodynamicLoads],
-    planform: TrapezoidalPlanform,
-    condition: FlightCondition,
+    wing: PanelWing,
     name: str,
     relative_step: float,
     base_cm: np.ndarray,
     workspace: object = None,
 ) -> np.ndarray:
-    """Return dCm/d``name`` at every point by a second-order finite difference.
+    """Return dCm/d``name`` at every point of ``wing`` by a second-order finite difference.
 
     The scheme of :func:`~cdadt.conformance.differences.finite_difference`, applied to Cm:
-    central, or one-sided of second order where the step would leave the input's domain.
+    central, or one-sided of second order, stepping inward, where a step would leave the input's
+    domain (:func:`~cdadt.conformance.differences.domain`).
     """
-    x = input_value(name, planform, condition)
+    x = input_value(name, wing)
     step = relative_step * np.maximum(np.abs(x), NAME_SCALES[name])
-    bound = LOWER_BOUNDS.get(name)
-    central = np.ones(x.shape, dtype=bool) if bound is None else (x - step > bound)
-    low = np.where(central, x - step, x + step)
-    high = np.where(central, x + step, x + 2.0 * step)
-    f_low = _moment_with(model, planform, condition, name, low, workspace)
-    f_high = _moment_with(model, planform, condition, name, high, workspace)
-    centred = (f_high - f_low) / (high - low)
-    one_sided = (-3.0 * base_cm + 4.0 * f_low - f_high) / (high - x)
+    low_bound, high_bound = domain(model, name)
+    forward = x - step <= low_bound
+    backward = ~forward & (x + step >= high_bound)
+    central = ~forward & ~backward
+    near = np.where(central, x - step, np.where(forward, x + step, x - step))
+    far = np.where(central, x + step, np.where(forward, x + 2.0 * step, x - 2.0 * step))
+    f_near = _moment_with(model, wing, name, near, workspace)
+    f_far = _moment_with(model, wing, name, far, workspace)
+    centred = (f_far - f_near) / (far - near)
+    one_sided = (-3.0 * base_cm + 4.0 * f_near - f_far) / (far - x)
     return np.where(central, centred, one_sided)
 
 
@@ -158,8 +140,10 @@ def _error(analytic: np.ndarray, estimate: np.ndarray, reference: np.ndarray) ->
     return np.abs(analytic - estimate) / scale
 
 
-def _negligible(derivative: np.ndarray, reference: np.ndarray) -> np.ndarray:
-    return np.abs(derivative) * reference <= GRADIENT_RTOL * CM_FLOOR
+def _negligible(derivative: np.ndarray, reference: np.ndarray, moment: np.ndarray) -> np.ndarray:
+    # Changing the input by its own magnitude moves Cm by less than 1e-5 of Cm itself (or of the
+    # floor): a lattice's moment at CL 2.2 carries rounding of that relative size.
+    return np.abs(derivative) * reference <= GRADIENT_RTOL * np.maximum(CM_FLOOR, np.abs(moment))
 
 
 def _where(wing: PanelWing, condition: FlightCondition, index: int) -> str:
@@ -170,7 +154,7 @@ def _where(wing: PanelWing, condition: FlightCondition, index: int) -> str:
 
 
 def _base(model: type[AerodynamicLoads], wing: PanelWing, workspace: object) -> tuple[np.ndarray, dict]:
-    built = build(model, wing.planform, workspace=workspace)
+    built = build_wing(model, wing, workspace)
     cm = np.array(coefficients_of(built, wing.condition, wing.planform).Cm, dtype=float)
     return cm, _moment_gradients_of(built, model, wing.condition, wing.planform)
 
@@ -193,7 +177,7 @@ def check_moment_gradient_keys(model: type[AerodynamicLoads]) -> None:
     _declared(model)
     workspace = model.new_workspace()
     for wing in _panel(model, list(panel_wings(model))[:2]):
-        built = build(model, wing.planform, workspace=workspace)
+        built = build_wing(model, wing, workspace)
         coefficients_of(built, wing.condition, wing.planform)
         problem = moment_gradients_problem(built.moment_gradients(wing.condition, wing.planform), model, wing.condition)
         if problem:
@@ -209,10 +193,8 @@ def check_moment_gradient_accuracy(model: type[AerodynamicLoads]) -> Measurement
         cm, gradients = _base(model, wing, workspace)
         points = wing.condition
         for name in declared:
-            reference = reference_magnitude(name, input_value(name, wing.planform, points), len(points))
-            estimates = np.array(
-                [moment_difference(model, wing.planform, points, name, step, cm, workspace) for step in RELATIVE_STEPS]
-            )
+            reference = reference_magnitude(name, input_value(name, wing), len(points))
+            estimates = np.array([moment_difference(model, wing, name, step, cm, workspace) for step in RELATIVE_STEPS])
             errors = np.array([_error(gradients[name], estimate, reference) for estimate in estimates])
             best_step = np.argmin(errors, axis=0)
             best = errors[best_step, np.arange(len(points))]
@@ -252,14 +234,14 @@ def check_moment_sparsity(model: type[AerodynamicLoads]) -> None:
     workspace = model.new_workspace()
     for wing in _panel(model, list(envelope_wings(model))):
         condition = wing.condition
-        built = build(model, wing.planform, workspace=workspace)
+        built = build_wing(model, wing, workspace)
         cm = np.array(coefficients_of(built, condition, wing.planform).Cm, dtype=float)
         for name in undeclared:
             if name in problems:
                 continue
-            reference = reference_magnitude(name, input_value(name, wing.planform, condition), len(condition))
-            effect = moment_difference(model, wing.planform, condition, name, EFFECT_STEP, cm, workspace)
-            moved = ~_negligible(effect, reference)
+            reference = reference_magnitude(name, input_value(name, wing), len(condition))
+            effect = moment_difference(model, wing, name, EFFECT_STEP, cm, workspace)
+            moved = ~_negligible(effect, reference, cm)
             if moved.any():
                 index = int(np.flatnonzero(moved)[0])
                 problems[name] = (
@@ -275,7 +257,7 @@ def check_moment_points_independent(model: type[AerodynamicLoads]) -> None:
     _declared(model)
     workspace = model.new_workspace()
     for wing in _panel(model, list(panel_wings(model))[:2]):
-        built = build(model, wing.planform, workspace=workspace)
+        built = build(model, wing.planform, workspace=workspace)  # one CD0 for every point, as alone
         together = np.array(coefficients_of(built, wing.condition, wing.planform).Cm, dtype=float)
         gradients = _moment_gradients_of(built, model, wing.condition, wing.planform)
         for index in range(len(wing.condition)):
