@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 
@@ -75,11 +76,13 @@ def test_check_parabolic_polar_json_passes_with_the_documented_shape():
     (plugin,) = document["provenance"]["plugins"]
     assert (plugin["distribution"], plugin["models"]) == ("cdadt-polar", ["parabolic_polar"])
     assert completed.stderr.count("passes cdadt check") == 0  # the line is the table's, never beside JSON
-    (model,) = document["models"]
+    # The defaults, then the polar's one declared variant (a cambered wing: a moment that moves with lift).
+    model, variant = document["models"]
+    assert variant["options"] == {"cm0": -0.05, "x_ac": 0.32} and variant["passed"]
     assert set(model) == {"model", "distribution", "options", "case", "passed", "points", "coverage", "checks"}
     assert (model["model"], model["distribution"], model["passed"]) == ("parabolic_polar", "cdadt-polar", True)
     assert model["options"] == {} and model["case"] is None
-    assert document["checks_run"] == len(model["checks"]) >= 26
+    assert document["checks_run"] == len(model["checks"]) + len(variant["checks"]) and len(model["checks"]) >= 26
     for check in model["checks"]:
         assert set(check) == {
             "check", "status", "message", "seconds", "worst_error", "tolerance", "evaluations", "points", "coverage"
@@ -98,7 +101,7 @@ def test_check_parabolic_polar_json_passes_with_the_documented_shape():
     assert all(check["evaluations"] > 0 for check in model["checks"] if check["check"] == "gradient_accuracy")
     # Progress on stderr, per check and per model; nothing but the JSON document on stdout.
     assert "  parabolic_polar: gradient_accuracy passed" in completed.stderr
-    assert "[1/1] parabolic_polar: passed" in completed.stderr
+    assert "[1/2] parabolic_polar: passed" in completed.stderr
 
 
 def test_crashing_models_are_reported_and_the_others_still_run(make_distribution):
@@ -139,7 +142,8 @@ def test_warnings_fail_only_with_strict_and_the_summary_is_a_table(make_distribu
     assert relaxed.stdout.splitlines()[0].split() == [
         "model", "distribution", "passed", "failed", "warning", "skipped", "error", "seconds", "verdict"
     ]  # fmt: skip
-    assert "[1/1] sweep_claimed: passed" in relaxed.stderr  # progress lines when stderr is not a terminal
+    # progress lines when stderr is not a terminal; the polar's variant is the subclass's too
+    assert "[1/2] sweep_claimed" in relaxed.stderr and "[2/2] sweep_claimed" in relaxed.stderr
     assert relaxed.stdout.rstrip().endswith(
         f"a plugin's README may state: passes cdadt check (cdadt {__version__}, models API 1.1)"
     )
@@ -172,11 +176,12 @@ def test_list_names_every_check_with_one_line():
 def test_only_runs_the_named_checks_and_refuses_unknown_ids():
     completed = cdadt("parabolic_polar", "--only", "sparsity,gradient_accuracy", "--json")
     assert completed.returncode == 0, completed.stderr
-    (model,) = json.loads(completed.stdout)["models"]
-    assert [check["check"] for check in model["checks"]] == ["gradient_accuracy", "sparsity"]  # suite order
+    for model in json.loads(completed.stdout)["models"]:  # the defaults and the declared variant
+        assert [check["check"] for check in model["checks"]] == ["gradient_accuracy", "sparsity"]  # suite order
     table = cdadt("parabolic_polar", "--only", "gradient_accuracy")
     assert "worst errors of the derivative checks" in table.stdout
-    assert "parabolic_polar  gradient_accuracy" in table.stdout and "1e-05" in table.stdout
+    assert re.search(r"^parabolic_polar +gradient_accuracy", table.stdout, flags=re.MULTILINE)
+    assert "1e-05" in table.stdout
     wrong = cdadt("--only", "gradient_acuracy")
     assert wrong.returncode == 1 and "no check is named 'gradient_acuracy'" in wrong.stderr
 

@@ -159,6 +159,21 @@ def _base(model: type[AerodynamicLoads], wing: PanelWing, workspace: object) -> 
     return cm, _moment_gradients_of(built, model, wing.condition, wing.planform)
 
 
+def _fail(model: type[AerodynamicLoads], wings: list[PanelWing], workspace: object, message: str) -> None:
+    """Fail with ``message``, unless Cm is noise on a wing (check reported_coefficients owns that)."""
+    for wing in wings:
+        first, second = (
+            np.array(coefficients_of(build_wing(model, wing, workspace), wing.condition, wing.planform).Cm).tobytes()
+            for _ in range(2)
+        )
+        if first != second:
+            raise CheckSkipped(
+                f"not judged: Cm on wing {wing.label} is other bits for the same inputs, which check "
+                f"reported_coefficients reports; this check would have said: {message}"
+            )
+    fail(model, message)
+
+
 def _panel(model: type[AerodynamicLoads], wings: list[PanelWing]) -> list[PanelWing]:
     if not wings:
         raise CheckSkipped("the model's ENVELOPE excludes every panel wing (judged by check envelope)")
@@ -214,7 +229,7 @@ def check_moment_gradient_accuracy(model: type[AerodynamicLoads]) -> Measurement
         if error > GRADIENT_RTOL
     ]
     if wrong:
-        fail(model, f"{'; '.join(wrong)} (tolerance {GRADIENT_RTOL:g})")
+        _fail(model, list(envelope_wings(model)), workspace, f"{'; '.join(wrong)} (tolerance {GRADIENT_RTOL:g})")
     name, (error, where, *_) = max(worst.items(), key=lambda item: item[1][0])
     each = ", ".join(f"{other} {found[0]:.1e}" for other, found in worst.items())
     return Measurement(error, GRADIENT_RTOL, f"d Cm/d {name} at {where}; by name: {each}")
@@ -249,7 +264,8 @@ def check_moment_sparsity(model: type[AerodynamicLoads]) -> None:
                     "but MOMENT_DEPENDS_ON does not declare it"
                 )
     if problems:
-        fail(model, "under-declared: " + "; ".join(problems[name] for name in CHECKED_NAMES if name in problems))
+        found = "; ".join(problems[name] for name in CHECKED_NAMES if name in problems)
+        _fail(model, list(envelope_wings(model)), workspace, f"under-declared: {found}")
 
 
 def check_moment_points_independent(model: type[AerodynamicLoads]) -> None:

@@ -64,16 +64,28 @@ class PolarLoads(AerodynamicLoads):
     MOMENT_DEPENDS_ON: ClassVar[tuple[str, ...]] = ("CL",)
     """The moment polar is a line in CL (its slope is zero with the default ``x_ac``)."""
     OPTIONS: ClassVar[Mapping[str, Any]] = {"cm0": 0.0, "x_ac": 0.25}
+    CHECK_OPTIONS: ClassVar[tuple[Mapping[str, Any], ...]] = (
+        # A cambered wing whose aerodynamic centre lies aft of the quarter chord: a moment that
+        # moves with lift, which the defaults' zero moment cannot show.
+        {"cm0": -0.05, "x_ac": 0.32},
+    )
 
     def __init__(self, span_efficiency: float, zero_lift_drag: ArrayLike = 0.0) -> None:
         self._span_efficiency = positive_float("span_efficiency", span_efficiency, LoadsError)
         self._zero_lift_drag = finite_vector("zero_lift_drag", zero_lift_drag, LoadsError)
 
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        # A variant names this class's options: a subclass that replaces them states its own.
+        if "OPTIONS" in cls.__dict__ and "CHECK_OPTIONS" not in cls.__dict__:
+            cls.CHECK_OPTIONS = ()
+
     @classmethod
     def check_options(cls, options: Mapping[str, Any]) -> None:
         """Refuse a moment polar that is not finite."""
         for name in ("cm0", "x_ac"):
-            finite_float(f"{cls.model_name}: option {name}", options[name], LoadsError)
+            if name in options:  # a subclass may replace OPTIONS: its moment is then the default's
+                finite_float(f"{cls.model_name}: option {name}", options[name], LoadsError)
 
     @classmethod
     def build(
@@ -110,12 +122,12 @@ class PolarLoads(AerodynamicLoads):
 
     def moment_slope(self) -> float:
         """Return dCm/dCL, which is ``0.25 - x_ac``: the arm from the aerodynamic centre to the quarter chord."""
-        return 0.25 - self.options["x_ac"]
+        return 0.25 - self.options.get("x_ac", 0.25)
 
     def coefficients(self, condition: FlightCondition, planform: Planform) -> AeroCoefficients:
         """Return CL, CD and Cm at every point; the polar carries no sideforce or lateral moments."""
         cd = self._cd0(condition) + self.induced_drag_factor(planform) * condition.CL**2
-        cm = self.options["cm0"] + self.moment_slope() * condition.CL
+        cm = self.options.get("cm0", 0.0) + self.moment_slope() * condition.CL
         return AeroCoefficients(CL=condition.CL, CD=cd, Cm=cm)
 
     def moment_gradients(self, condition: FlightCondition, planform: Planform) -> dict[str, np.ndarray]:
