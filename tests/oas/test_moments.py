@@ -11,7 +11,10 @@ from cdadt_oas.loads import ALPHAS_DEG
 from cdadt_oas.mesh import moment_reference, wing_mesh
 
 B738 = (124.6, 9.45, 25.0, 0.159)
-COARSE = OpenAeroStructLoads.configured(chordwise_panels=2, spanwise_panels=6, mach_samples=(0.0, 0.9))
+COARSE = OpenAeroStructLoads.configured(
+    chordwise_panels=2, spanwise_panels=6, mach_samples=(0.0, 0.9), mesh_extrapolation=False
+)
+ALONE = OpenAeroStructLoads.configured(mesh_extrapolation=False)  # the default mesh, not extrapolated
 
 
 @pytest.fixture(scope="module")
@@ -28,11 +31,11 @@ def _built(model, workspace, wing):
 @pytest.mark.parametrize("mach", [0.0, 0.75])
 def test_the_moment_polar_meets_openaerostructs_moment_between_and_beyond_the_samples(workspace, mach):
     wing = TrapezoidalPlanform(*B738)
-    options = OpenAeroStructLoads.options
+    options = ALONE.options
     mesh = wing_mesh(*B738, options["chordwise_panels"], options["spanwise_panels"], options["spacing"])
     reference = moment_reference(*B738, options["spanwise_panels"], options["spacing"])
     direct = AeroSolver(mesh.shape, True).solve(mesh, mach, (2.0, 6.0, 10.0), False, reference[:3])
-    model = _built(OpenAeroStructLoads, workspace, wing)  # mach is a sample of the default options
+    model = _built(ALONE, workspace, wing)  # mach is a sample of the default options
     cm = model.coefficients(FlightCondition(CL=direct.CL, mach=mach), wing).Cm
     np.testing.assert_allclose(cm, direct.CM * reference[3], rtol=0.0, atol=1e-6 * np.abs(cm).max())
     assert abs(reference[3] - 1.0) < 2e-3  # OpenAeroStruct's strip-wise chord against the planform's
