@@ -62,7 +62,7 @@ def test_partials_match_finite_differences_and_undeclared_ones_are_zero(make):
         data = problem.check_partials(method="fd", form="central", step=1e-6, step_calc="rel_avg", out_stream=None)
     declared = {(of, wrt) for of, wrt in problem.model.trim._declared_partials_patterns}
     for (of, wrt), entry in data["trim"].items():
-        if of in ("static_margin", "neutral_point"):
+        if of in ("static_margin", "neutral_point", "CD_trim"):
             continue  # for reporting only: no partials
         estimate = entry["J_fd"]
         analytic = entry.get("J_fwd", np.zeros_like(estimate))

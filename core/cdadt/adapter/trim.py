@@ -131,7 +131,9 @@ class TrimmedLoadsComp(om.ExplicitComponent):
     -----
     Inputs are :class:`~cdadt.adapter.mission.component.AerodynamicLoadsComp`'s and :data:`TRIM_INPUTS`.
     Outputs ``drag`` (N), ``CL_wing`` and ``CL_tail`` (on the tail's own area) carry partials;
-    ``static_margin`` and ``neutral_point`` (mean aerodynamic chords) are for reporting only.
+    ``static_margin`` and ``neutral_point`` (mean aerodynamic chords) and ``CD_trim`` (the trim
+    drag: the trimmed drag coefficient less the model's at the flight CL, untrimmed) are for
+    reporting only.
     """
 
     def initialize(self) -> None:
@@ -155,6 +157,7 @@ class TrimmedLoadsComp(om.ExplicitComponent):
         self.add_output("CL_tail", val=0.0, shape=(nn,))
         self.add_output("static_margin", val=0.0, shape=(nn,))
         self.add_output("neutral_point", val=0.0, shape=(nn,))
+        self.add_output("CD_trim", val=0.0, shape=(nn,))
 
         # What the wing's lift depends on: the trim equation's own inputs and the moment's.
         wing_lift = {"CL", "cg", "tail_arm", "area", "AR", "taper", *model.MOMENT_DEPENDS_ON}
@@ -186,6 +189,16 @@ class TrimmedLoadsComp(om.ExplicitComponent):
         point = self._neutral_point(inputs, trim)
         outputs["neutral_point"] = point
         outputs["static_margin"] = point - inputs[TRIM_INPUTS["cg"][0]].item()
+        outputs["CD_trim"] = cd - self._untrimmed_drag(trim)
+
+    def _untrimmed_drag(self, trim: _Trim) -> np.ndarray:
+        """Return the model's drag coefficient with the wing carrying the whole flight lift, untrimmed."""
+        try:
+            return np.asarray(trim.model.coefficients(trim.condition, trim.planform).CD, dtype=float)
+        except (LoadsError, ValueError) as exc:
+            if numpy_failure(exc):
+                raise
+            raise om.AnalysisError(f"{self.msginfo}: {self.options['model'].model_name}: {exc}") from exc
 
     def _neutral_point(self, inputs: Any, trim: _Trim) -> np.ndarray:
         tail = self.options["tail"]

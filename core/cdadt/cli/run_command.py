@@ -177,5 +177,22 @@ def _summary(result: StudyResult) -> str:
         ("converged", "yes" if result.converged else "NO"),
         ("wall time", f"{result.wall_time_s:.1f} s"),
     )
+    if result.trim is not None:
+        rows = (*rows[:-2], *_trim_rows(result.trim), *rows[-2:])
     width = max(len(label) for label, _ in rows)
     return "\n".join(f"{label.ljust(width)}  {value}" for label, value in rows)
+
+
+def _trim_rows(trim: Any) -> tuple[tuple[str, str], ...]:
+    """Return the trim block's rows of the summary table (``-`` for a number that is not a result)."""
+    if trim["static_margin"] is None:
+        return (("trimmed", "yes"),)
+    low, high = trim["tail_CL"]
+    return (
+        ("trimmed", "yes"),
+        ("static margin (minimum)", f"{trim['static_margin']:.3f} MAC"),
+        ("neutral point", f"{trim['neutral_point_mac']:.3f} MAC"),
+        ("CG", f"{trim['cg_mac']:.3f} MAC"),
+        ("tail CL", f"{low:.3f} to {high:.3f}"),
+        ("trim drag (mid-cruise)", f"{trim['trim_drag_counts']:.1f} counts"),
+    )

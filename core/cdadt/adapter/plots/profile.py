@@ -1,4 +1,7 @@
-"""The mission-profile figure of a study: altitude, Mach number, CL and drag against range."""
+"""The mission-profile figure of a study: altitude, Mach number, CL and drag against range.
+
+A trimmed mission adds a panel of the tail's lift coefficient.
+"""
 
 from __future__ import annotations
 
@@ -15,6 +18,7 @@ _PANELS = (
     ("CL", "Lift coefficient", 1.0),
     ("drag_N", "Drag (kN)", 1e-3),
 )
+_TAIL_PANEL = ("CL_tail", "Tail lift coefficient", 1.0)
 
 
 def check_plot_path(path: str | Path) -> Path:
@@ -57,17 +61,24 @@ def plot_profile(result: StudyResult, path: str | Path, title: str | None = None
 
     path = check_plot_path(path)
 
-    figure = Figure(figsize=(10, 6.5))
+    trimmed = any("CL_tail" in values for values in result.profile.values())
+    panels = (*_PANELS, _TAIL_PANEL) if trimmed else _PANELS
+    rows = (len(panels) + 1) // 2
+    figure = Figure(figsize=(10, 3.25 * rows))
     FigureCanvasAgg(figure)
-    axes = figure.subplots(2, 2, sharex=True).ravel()
-    for (key, label, scale), ax in zip(_PANELS, axes, strict=True):
+    axes = figure.subplots(rows, 2, sharex=True).ravel()
+    for ax in axes[len(panels) :]:
+        ax.set_visible(False)
+    axes = axes[: len(panels)]
+    for (key, label, scale), ax in zip(panels, axes, strict=True):
         for phase, values in result.profile.items():
             reserve = phase.startswith("reserve") or phase == "loiter"
             ax.plot(values["range_nmi"], values[key] * scale, color="tab:orange" if reserve else "tab:blue")
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
-    for ax in axes[2:]:
+    for ax in axes[-2:]:
         ax.set_xlabel("Range (nmi)")
+        ax.tick_params(labelbottom=True)  # with an odd number of panels, one of these is not in the bottom row
     status = "" if result.converged else " (NOT CONVERGED)"
     figure.suptitle(f"{title or 'Sizing mission'}: {result.model}{status}  (blue: mission, orange: reserve)")
     figure.tight_layout()

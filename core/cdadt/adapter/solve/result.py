@@ -16,6 +16,7 @@ import numpy as np
 import openmdao.api as om
 
 from cdadt.adapter.solve.diagnosis import Diagnosis
+from cdadt.adapter.trim_report import tail_lift_profile, trim_summary
 from cdadt.cases import PHASES
 from cdadt.models import AerodynamicLoads
 from cdadt.models.envelope import outside_envelope
@@ -61,7 +62,8 @@ class StudyResult:
     stages : tuple of StageReport
         One per solve, of every start strategy tried, in order.
     profile : Mapping[str, Mapping[str, numpy.ndarray]]
-        Per flight phase: ``range_nmi``, ``altitude_ft``, ``mach``, ``CL`` and ``drag_N``.
+        Per flight phase: ``range_nmi``, ``altitude_ft``, ``mach``, ``CL`` and ``drag_N``; in a
+        trimmed mission also ``CL_tail``, the tail's lift coefficient on its own area.
     envelope_warnings : tuple of str
         One sentence per quantity for which the flown mission left the model's stated
         :attr:`~cdadt.models.AerodynamicLoads.ENVELOPE` (the wing, or CL, Mach or altitude at
@@ -72,6 +74,9 @@ class StudyResult:
         The name of the start strategy whose solves converged
         (:mod:`~cdadt.adapter.solve.continuation`); ``None`` when none did, or the result is not
         a study's run (an optimum).
+    trim : Mapping[str, object] or None
+        A trimmed mission's stability and trim numbers
+        (:func:`~cdadt.adapter.trim_report.trim_summary`); ``None`` when flown untrimmed.
     """
 
     model: str
@@ -88,6 +93,7 @@ class StudyResult:
     envelope_warnings: tuple[str, ...] = ()
     diagnosis: Diagnosis | None = None
     start: str | None = None
+    trim: Mapping[str, Any] | None = None
 
     RESULT_KEYS = RESULT_KEYS
     """The numbers that are results only when the mission converged."""
@@ -130,13 +136,14 @@ class StudyResult:
             message=message,
             stages=tuple(stages),
             diagnosis=diagnosis,
-            profile=mission_profile(problem),
+            profile=_profile(problem),
             envelope_warnings=tuple(envelope_warnings(model, problem)),
             start=start if converged else None,
+            trim=trim_summary(problem, converged),
         )
 
     def as_dict(self) -> dict[str, Any]:
-        """Return the summary ``cdadt run --json`` prints: exactly :attr:`SUMMARY_KEYS`.
+        """Return the summary ``cdadt run --json`` prints: exactly :attr:`SUMMARY_KEYS`, and ``trim`` when trimmed.
 
         An unconverged mission's numbers are not results: they are ``None`` here, and
         ``message`` and ``diagnosis`` (a :meth:`Diagnosis.as_dict`) say why. The attributes keep
@@ -146,11 +153,24 @@ class StudyResult:
         if not self.converged:
             summary.update(dict.fromkeys(self.RESULT_KEYS))
         summary["diagnosis"] = None if self.diagnosis is None else self.diagnosis.as_dict()
+        if self.trim is not None:
+            summary["trim"] = dict(self.trim)
         return summary
 
 
 def _scalar(problem: om.Problem, name: str, units: str | None) -> float:
     return float(problem.get_val(name, units=units).item())
+
+
+def _profile(problem: om.Problem) -> Mapping[str, Mapping[str, np.ndarray]]:
+    """Return :func:`mission_profile`, with each phase's ``CL_tail`` when the mission is trimmed."""
+    profile = mission_profile(problem)
+    tail = tail_lift_profile(problem)
+    if tail is None:
+        return profile
+    return MappingProxyType(
+        {phase: MappingProxyType({**values, "CL_tail": tail[phase]}) for phase, values in profile.items()}
+    )
 
 
 def mission_profile(problem: om.Problem) -> Mapping[str, Mapping[str, np.ndarray]]:

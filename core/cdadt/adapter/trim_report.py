@@ -1,0 +1,81 @@
+"""What a trimmed mission reports: the ``trim`` block of ``cdadt run`` and its tail-lift profile.
+
+Read from the :class:`~cdadt.adapter.trim.TrimmedLoadsComp` of every flight phase
+(:data:`cdadt.cases.PHASES`; the takeoff roll, on the ground, is not a trimmed flight point):
+
+``static_margin``
+    The smallest static margin at any node, in mean aerodynamic chords.
+``neutral_point_mac``
+    The neutral point at that node, in mean aerodynamic chords aft of the chord's leading edge.
+``cg_mac``
+    The CG, the same measure.
+``tail_CL``
+    ``[min, max]`` of the tail's lift coefficient (on its own area) over the flight phases.
+``trim_drag_counts``
+    The trim drag at the middle node of the cruise, in counts (1 count = 1e-4 of CD on the
+    wing's reference area): the trimmed drag coefficient less the model's at the flight CL.
+``trimmed``
+    ``True``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+import openmdao.api as om
+
+from cdadt.adapter.trim import TRIM_INPUTS
+from cdadt.cases import PHASES
+
+__all__ = ["TRIM_KEYS", "is_trimmed", "tail_lift_profile", "trim_summary"]
+
+TRIM_KEYS = ("static_margin", "neutral_point_mac", "cg_mac", "tail_CL", "trim_drag_counts", "trimmed")
+"""The keys of the ``trim`` block, in the order they are reported."""
+
+COUNT = 1e-4
+"""One drag count, in drag coefficient."""
+
+_LOADS = "mission.{phase}.acmodel.aero_loads.{name}"
+
+
+def is_trimmed(problem: om.Problem) -> bool:
+    """Return whether ``problem``'s mission is flown trimmed (its analysis was given a ``[trim]`` section)."""
+    options = problem.model.options
+    return "trim" in options and options["trim"] is not None
+
+
+def _per_phase(problem: om.Problem, name: str) -> dict[str, np.ndarray]:
+    return {phase: np.array(problem.get_val(_LOADS.format(phase=phase, name=name))) for phase in PHASES}
+
+
+def tail_lift_profile(problem: om.Problem) -> dict[str, np.ndarray] | None:
+    """Return the tail's lift coefficient at every node of each flight phase, or ``None`` untrimmed."""
+    if not is_trimmed(problem):
+        return None
+    return _per_phase(problem, "CL_tail")
+
+
+def trim_summary(problem: om.Problem, converged: bool = True) -> Mapping[str, Any] | None:
+    """Return the ``trim`` block of ``problem``'s result (:data:`TRIM_KEYS`), or ``None`` untrimmed.
+
+    An unconverged mission's numbers are not results: they are ``None``, ``trimmed`` still true.
+    """
+    if not is_trimmed(problem):
+        return None
+    if not converged:
+        return {**dict.fromkeys(TRIM_KEYS), "trimmed": True}
+    margin = np.concatenate(list(_per_phase(problem, "static_margin").values()))
+    point = np.concatenate(list(_per_phase(problem, "neutral_point").values()))
+    tail = np.concatenate(list(_per_phase(problem, "CL_tail").values()))
+    cruise = np.array(problem.get_val(_LOADS.format(phase="cruise", name="CD_trim")))
+    weakest = int(np.argmin(margin))
+    return {
+        "static_margin": float(margin[weakest]),
+        "neutral_point_mac": float(point[weakest]),
+        "cg_mac": float(np.asarray(problem.get_val(TRIM_INPUTS["cg"][0])).item()),
+        "tail_CL": [float(tail.min()), float(tail.max())],
+        "trim_drag_counts": float(cruise[len(cruise) // 2] / COUNT),
+        "trimmed": True,
+    }

@@ -1,0 +1,76 @@
+"""A trimmed mission end to end: its trim block, summary table and plot, and its block-fuel totals."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from cdadt.adapter import Study
+from cdadt.adapter.trim_report import TRIM_KEYS
+from cdadt.cases import PHASES, parse_case, read_case_table
+
+CG = "ac|trim|cg_mac"
+WING_AND_CG = ("ac|geom|wing|S_ref", "ac|geom|wing|AR", "ac|geom|wing|c4sweep", "ac|geom|wing|taper", CG)
+CAMBERED = {"name": "parabolic_polar", "cm0": -0.02, "x_ac": 0.34}
+
+
+def _case(trim: dict | None, nodes: int = 3):
+    table = read_case_table()
+    table["model"] = dict(CAMBERED)
+    table["mission"]["num_nodes"] = nodes
+    if trim is not None:
+        table["trim"] = trim
+    return parse_case(table, "trimmed.toml" if trim else "untrimmed.toml")
+
+
+@pytest.fixture(scope="module")
+def flown():
+    trimmed = Study(_case({"cg": 0.30}))
+    untrimmed = Study(_case(None))
+    return trimmed, trimmed.run(), untrimmed.run()
+
+
+@pytest.mark.slow
+def test_the_trim_block_reports_the_stability_and_the_trim_drag(flown):
+    study, result, untrimmed = flown
+    assert result.converged and untrimmed.converged
+    trim = result.as_dict()["trim"]
+    assert tuple(trim) == TRIM_KEYS and trim["trimmed"] is True
+    json.dumps(trim)  # what --json prints
+    assert trim["cg_mac"] == 0.30
+    problem = study.problem
+    margins = [problem.get_val(f"mission.{phase}.acmodel.aero_loads.static_margin") for phase in PHASES]
+    assert trim["static_margin"] == pytest.approx(min(float(np.min(m)) for m in margins), rel=1e-14)
+    assert trim["neutral_point_mac"] == pytest.approx(trim["static_margin"] + 0.30, rel=1e-12)
+    low, high = trim["tail_CL"]
+    assert low <= high < 0.0  # the aerodynamic centre aft of the CG and a nose-down camber: a download
+    assert 0.0 < trim["trim_drag_counts"] < 50.0
+    # the trim drag is the tail's induced drag and the wing's extra lift, on the model's own polar
+    cruise = problem.get_val("mission.cruise.acmodel.aero_loads.CD_trim")
+    assert trim["trim_drag_counts"] == pytest.approx(cruise[1] * 1e4, rel=1e-14)
+    assert "trim" not in untrimmed.as_dict()  # an untrimmed run's JSON is unchanged
+    assert result.block_fuel_kg > untrimmed.block_fuel_kg
+    assert set(result.profile["cruise"]) >= {"CL_tail", "drag_N"} and "CL_tail" not in untrimmed.profile["cruise"]
+
+
+@pytest.mark.slow
+def test_the_summary_table_and_the_plot_show_the_trim(flown, tmp_path):
+    from cdadt.adapter.plots.profile import plot_profile
+    from cdadt.cli.run_command import _summary
+
+    _, result, untrimmed = flown
+    table = _summary(result)
+    for label in ("static margin (minimum)", "neutral point", "tail CL", "trim drag (mid-cruise)"):
+        assert label in table
+    assert "static margin" not in _summary(untrimmed)
+    assert plot_profile(result, tmp_path / "trimmed.png").stat().st_size > 0
+
+
+@pytest.mark.slow
+def test_trimmed_block_fuel_totals_match_finite_differences_for_the_wing_and_the_cg(flown, block_fuel_totals):
+    study, _, _ = flown
+    _, errors = block_fuel_totals(study.problem, wrt=WING_AND_CG)
+    assert set(errors) == set(WING_AND_CG)
+    assert max(errors.values()) < 1e-5, errors
