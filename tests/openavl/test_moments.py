@@ -125,3 +125,39 @@ def test_a_buildup_reports_the_lattices_moment(workspace):
     assert set(together) == set(OpenAVLLoads.MOMENT_DEPENDS_ON)
     for name in together:
         np.testing.assert_array_equal(together[name], single[name])
+    slope_together = built.moment_slope_gradients(condition, planform)
+    slope_single = alone.moment_slope_gradients(condition, planform)
+    for name in slope_single:
+        np.testing.assert_array_equal(slope_together[name], slope_single[name])
+
+
+def test_the_moment_slopes_derivatives_match_central_differences_of_the_slope(workspace, fd_error):
+    from cdadt_openavl.lattice import chebyshev_samples
+
+    coarse = OpenAVLLoads.configured(
+        chordwise_panels=4, spanwise_panels=10, mach_samples=chebyshev_samples(0.0, 0.9, 5), section_cm0=-0.03
+    )
+    numbers = dict(zip(("area", "AR", "sweep", "taper"), B738, strict=True))
+    condition = FlightCondition(CL=[0.2, 0.5, 0.8], mach=[0.3, 0.6, 0.78])
+
+    def slope(wing=numbers, at=condition):
+        planform = TrapezoidalPlanform(*wing.values())
+        return _built(coarse, workspace, planform).moment_gradients(at, planform)["CL"]
+
+    planform = TrapezoidalPlanform(*B738)
+    analytic = _built(coarse, workspace, planform).moment_slope_gradients(condition, planform)
+    assert set(analytic) == set(coarse.MOMENT_DEPENDS_ON)
+    value = slope()
+    for name in analytic:
+        if name in ("CL", "mach"):
+            step = 1e-5
+            field = {"CL": "CL", "mach": "mach"}[name]
+            up = slope(at=condition.replace(**{field: getattr(condition, field) + step}))
+            down = slope(at=condition.replace(**{field: getattr(condition, field) - step}))
+        else:
+            step = 1e-5 * max(1.0, abs(numbers[name]))
+            up = slope(wing={**numbers, name: numbers[name] + step})
+            down = slope(wing={**numbers, name: numbers[name] - step})
+        fd = (up - down) / (2.0 * step)
+        scale = max(np.max(np.abs(fd)), 1e-3 * np.max(np.abs(value)))
+        assert fd_error(analytic[name], fd, value, step, rtol=1e-5, scale=scale) < 1e-5, name

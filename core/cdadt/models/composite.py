@@ -148,6 +148,11 @@ class CompositeLoads(AerodynamicLoads):
         self._cd0(condition)
         return self._parts[0].moment_gradients(condition, planform)
 
+    def moment_slope_gradients(self, condition: FlightCondition, planform: Planform) -> dict[str, np.ndarray]:
+        """Return the base's derivatives of its moment slope: the moment is the base's."""
+        self._cd0(condition)
+        return self._parts[0].moment_slope_gradients(condition, planform)
+
     def drag_gradients(self, condition: FlightCondition, planform: Planform) -> dict[str, np.ndarray]:
         """Return the sum of the parts' gradients; an increment's CD0 entry enters less one.
 

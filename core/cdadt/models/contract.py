@@ -22,6 +22,7 @@ __all__ = [
     "gradient_names_problem",
     "model_name_problem",
     "moment_depends_on_problem",
+    "moment_slope_problem",
     "moment_support_problem",
     "requires_api_problem",
     "role_problem",
@@ -103,6 +104,22 @@ def moment_support_problem(cls: type[AerodynamicLoads]) -> str | None:
         return (
             f"model {getattr(cls, 'model_name', cls.__qualname__)!r} offers no pitching-moment gradients "
             "(its MOMENT_DEPENDS_ON is empty), which trim needs"
+        )
+    return None
+
+
+def moment_slope_problem(cls: type[AerodynamicLoads]) -> str | None:
+    """Say why ``cls``'s static margin has no gradient: it offers no moment gradients or none of its moment slope.
+
+    What a case that constrains the static margin refuses a model with, by name.
+    """
+    problem = moment_support_problem(cls)
+    if problem:
+        return problem
+    if cls.moment_slope_gradients is AerodynamicLoads.moment_slope_gradients or "CL" not in cls.MOMENT_DEPENDS_ON:
+        return (
+            f"model {getattr(cls, 'model_name', cls.__qualname__)!r} offers no derivatives of its moment slope "
+            "dCm/dCL (moment_slope_gradients), which the static margin's gradient needs"
         )
     return None
 

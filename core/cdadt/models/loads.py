@@ -323,6 +323,22 @@ class AerodynamicLoads(abc.ABC):
         """
         raise LoadsError(f"{self.model_name} offers no pitching-moment gradients (its MOMENT_DEPENDS_ON is empty)")
 
+    def moment_slope_gradients(self, condition: FlightCondition, planform: Planform) -> dict[str, np.ndarray]:
+        """Return the analytic derivatives of the moment slope dCm/dCL, one array per :attr:`MOMENT_DEPENDS_ON` name.
+
+        Optional, beyond :meth:`moment_gradients`: the slope is ``moment_gradients(...)["CL"]``,
+        which places the wing's aerodynamic centre (``0.25 - dCm/dCL`` mean aerodynamic chords
+        aft of the chord's leading edge); its derivatives are what a static-margin constraint's
+        gradient needs. The ``CL`` entry is :math:`d^2C_m/dC_L^2`. Units as
+        :meth:`moment_gradients`'. The default refuses, naming the model.
+
+        Raises
+        ------
+        LoadsError
+            From the default: the model offers no derivatives of its moment slope.
+        """
+        raise LoadsError(f"{self.model_name} offers no derivatives of its moment slope dCm/dCL")
+
     def drag(self, condition: FlightCondition, planform: Planform) -> np.ndarray:
         """Return the drag force in newtons: CD times dynamic pressure times reference area."""
         return self.coefficients(condition, planform).CD * condition.dynamic_pressure * planform.area

@@ -43,7 +43,7 @@ from cdadt.models.validation import finite_float, finite_vector, per_point
 from cdadt_openavl import lattice
 from cdadt_openavl.lattice import HalfWing, LatticeEngine, LatticeError, Polar
 from cdadt_openavl.lattice.mach import LEBESGUE_MAX
-from cdadt_openavl.lattice.moment import MOMENT_TERMS, moment_at_lift
+from cdadt_openavl.lattice.moment import MOMENT_TERMS, moment_at_lift, moment_slope_at_lift
 
 __all__ = ["LatticeWorkspace", "OpenAVLLoads"]
 
@@ -397,6 +397,29 @@ class OpenAVLLoads(AerodynamicLoads):
         for column, name in enumerate(_PLANFORM_NAMES):
             if name in _SHAPE_NAMES:
                 gradients[name] = planform_total[:, column] + camber[name]
+        return gradients
+
+    def moment_slope_gradients(self, condition: FlightCondition, planform: Planform) -> dict[str, np.ndarray]:
+        """Return the exact derivatives of dCm/dCL: the moment polar's, chained as :meth:`moment_gradients`'.
+
+        The camber's moment does not change with lift, so it does not enter.
+        """
+        self._cd0(condition)
+        weights, d_weights = self._weights(condition)
+        solved = self._solved(planform, derivatives=True, moments=True)
+        cl = condition.CL
+        try:
+            _, per_cl, per_term = moment_slope_at_lift(cl, self._terms(solved, weights))
+        except LatticeError as exc:
+            raise LoadsError(f"{self.model_name}: {exc}") from None
+        mach_slopes = self._terms(solved, d_weights)
+        planform_total = np.zeros((len(cl), len(_PLANFORM_NAMES)))
+        for index, term in enumerate(MOMENT_TERMS):
+            planform_total += per_term[term][:, None] * (weights @ solved.moment_gradients[:, index, :])
+        gradients = {"CL": per_cl, "mach": sum(per_term[term] * mach_slopes[term] for term in MOMENT_TERMS)}
+        for column, name in enumerate(_PLANFORM_NAMES):
+            if name in _SHAPE_NAMES:
+                gradients[name] = planform_total[:, column]
         return gradients
 
     def drag_gradients(self, condition: FlightCondition, planform: Planform) -> dict[str, np.ndarray]:

@@ -135,6 +135,11 @@ class PolarLoads(AerodynamicLoads):
         self._cd0(condition)  # the same length check as coefficients()
         return {"CL": np.full_like(condition.CL, self.moment_slope())}
 
+    def moment_slope_gradients(self, condition: FlightCondition, planform: Planform) -> dict[str, np.ndarray]:
+        """Return the derivatives of dCm/dCL: zero, the line's slope is an option."""
+        self._cd0(condition)  # the same length check as coefficients()
+        return {"CL": np.zeros_like(condition.CL)}
+
     def drag_gradients(self, condition: FlightCondition, planform: Planform) -> dict[str, np.ndarray]:
         """Return the analytic derivatives of CD; area, sweep and taper are explicitly zero."""
         self._cd0(condition)  # the same length check as coefficients()

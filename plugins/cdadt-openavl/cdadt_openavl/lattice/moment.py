@@ -31,7 +31,15 @@ import numpy as np
 
 from .errors import LatticeError
 
-__all__ = ["MOMENT_TERMS", "SINE_EDGE", "lift_sine", "moment_at_lift", "moment_term_partials", "moment_terms"]
+__all__ = [
+    "MOMENT_TERMS",
+    "SINE_EDGE",
+    "lift_sine",
+    "moment_at_lift",
+    "moment_slope_at_lift",
+    "moment_term_partials",
+    "moment_terms",
+]
 
 MOMENT_TERMS = ("lift_slope", "lift_cubic", "moment_sine", "moment_square")
 """``b``, ``d``, ``P`` and ``Q`` of the forms above, in that order."""
@@ -151,3 +159,34 @@ def moment_at_lift(
         "moment_square": s * s,
     }
     return cm, along * per_cl, per_term
+
+
+def moment_slope_at_lift(
+    cl: np.ndarray, terms: dict[str, np.ndarray]
+) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+    r"""Return the moment slope dCm/dCL at ``cl``, its derivative in CL and in each of :data:`MOMENT_TERMS`.
+
+    The slope is :math:`g = A/B` with :math:`A = dC_m/ds = P (1 - 2s^2)/c + 2 Q s` and
+    :math:`B = dC_L/ds = b + 3 d s^2` at the root :math:`s` of the near-field lift; its
+    derivatives follow at fixed :math:`s` and through :math:`s` (:math:`ds/dC_L = 1/B`,
+    :math:`ds/db = -s/B`, :math:`ds/dd = -s^3/B`). Beyond the edge the moment is held, so the
+    slope and its derivatives are zero there, as :func:`moment_at_lift`'s.
+    """
+    b, d, p, q = np.broadcast_arrays(*(np.asarray(terms[name], dtype=float) for name in MOMENT_TERMS))
+    s, beyond = lift_sine(cl, b, d)
+    c = np.sqrt(1.0 - s * s)
+    shape = (1.0 - 2.0 * s * s) / c  # d(s c)/ds
+    along = p * shape + 2.0 * q * s
+    slope = b + 3.0 * d * s * s
+    slope_of_moment = along / slope
+    bend = p * (-4.0 * s / c + (1.0 - 2.0 * s * s) * s / c**3) + 2.0 * q  # dA/ds
+    per_sine = (bend * slope - along * 6.0 * d * s) / slope**2
+    inside = ~beyond
+    per_cl = np.where(inside, per_sine / slope, 0.0)
+    per_term = {
+        "lift_slope": np.where(inside, -along / slope**2 - per_sine * s / slope, 0.0),
+        "lift_cubic": np.where(inside, -3.0 * along * s * s / slope**2 - per_sine * s**3 / slope, 0.0),
+        "moment_sine": np.where(inside, shape / slope, 0.0),
+        "moment_square": np.where(inside, 2.0 * s / slope, 0.0),
+    }
+    return np.where(inside, slope_of_moment, 0.0), per_cl, per_term
