@@ -54,15 +54,20 @@ def _lattice():
     return OpenAVLLoads.configured(section_cm0=-0.03, **coarse)
 
 
-@pytest.mark.parametrize("make", [lambda: CAMBERED_POLAR, _lattice], ids=["polar", "lattice"])
-def test_partials_match_finite_differences_and_undeclared_ones_are_zero(make):
-    problem = _problem(make())
+@pytest.mark.parametrize(
+    ("make", "tail"),
+    [(lambda: CAMBERED_POLAR, None), (lambda: CAMBERED_POLAR, TailSettings(downwash_gradient=0.4)), (_lattice, None)],
+    ids=["polar", "polar-given-downwash", "lattice"],
+)
+def test_partials_match_finite_differences_and_undeclared_ones_are_zero(make, tail):
+    problem = _problem(make(), tail)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         data = problem.check_partials(method="fd", form="central", step=1e-6, step_calc="rel_avg", out_stream=None)
     declared = {(of, wrt) for of, wrt in problem.model.trim._declared_partials_patterns}
+    assert ("static_margin", "ac|geom|wing|AR") in declared  # both models offer their moment slope's derivatives
     for (of, wrt), entry in data["trim"].items():
-        if of in ("static_margin", "neutral_point", "CD_trim"):
+        if of in ("neutral_point", "CD_trim"):
             continue  # for reporting only: no partials
         estimate = entry["J_fd"]
         analytic = entry.get("J_fwd", np.zeros_like(estimate))
@@ -70,7 +75,7 @@ def test_partials_match_finite_differences_and_undeclared_ones_are_zero(make):
         assert np.max(np.abs(analytic - estimate)) <= 2e-6 * scale, (of, wrt)
     # truthful sparsity: an input no partial is declared for does not move the output
     for wrt in POINTS:
-        before = {of: problem.get_val(of).copy() for of in ("drag", "CL_wing", "CL_tail")}
+        before = {of: problem.get_val(of).copy() for of in ("drag", "CL_wing", "CL_tail", "static_margin")}
         value = problem.get_val(wrt).copy()
         problem.set_val(wrt, value * (1.0 + 1e-4) + 1e-4)
         problem.run_model()
@@ -184,3 +189,21 @@ def test_a_trimmed_polar_mission_converges_and_differs_from_the_untrimmed_one():
     assert trimmed.converged and untrimmed.converged
     # the aerodynamic centre lies aft of the CG: the tail pulls down and costs fuel
     assert trimmed.block_fuel_kg > untrimmed.block_fuel_kg
+
+
+def test_without_the_moment_slopes_derivatives_the_static_margin_is_for_reporting_only():
+    from cdadt.models import AerodynamicLoads
+    from cdadt.models.contract import moment_slope_problem
+
+    class NoSlopeGradients(PolarLoads):
+        model_name = "without_slope_gradients"
+        moment_slope_gradients = AerodynamicLoads.moment_slope_gradients
+
+    assert "'without_slope_gradients' offers no derivatives of its moment slope" in moment_slope_problem(
+        NoSlopeGradients
+    )
+    assert moment_slope_problem(PolarLoads) is None
+    problem = _problem(NoSlopeGradients)
+    declared = {of for of, _ in problem.model.trim._declared_partials_patterns}
+    assert "static_margin" not in declared and "drag" in declared
+    assert np.all(problem.get_val("static_margin") > 0.0)  # still reported

@@ -21,10 +21,12 @@ tail's induced drag, both on :math:`S`:
 
 The partials are analytic: the model's drag and moment gradients, and the implicit function
 theorem for :math:`C_{L,w}` (:math:`dC_{L,w}/dx = -(\partial R/\partial x)/(\partial R/\partial
-C_{L,w})`), declared for exactly the inputs they involve. The static margin and the neutral point
-(:mod:`cdadt.adapter.trim_relations`) are outputs for reporting only: their derivatives would
-need second derivatives of the moment, which the models API does not offer, so they carry no
-partials and must not be used as optimization responses.
+C_{L,w})`), declared for exactly the inputs they involve. The static margin
+(:mod:`cdadt.adapter.trim_relations`) carries partials when the model offers the derivatives of
+its moment slope (``moment_slope_gradients``: the wing's aerodynamic centre moves with the
+planform, the Mach number and the wing's lift); the tail's term is differentiated here. Without
+them, and always for the neutral point and the trim drag ``CD_trim``, the outputs are for
+reporting only.
 """
 
 from __future__ import annotations
@@ -41,9 +43,10 @@ from cdadt.adapter.trim_relations import (
     lift_curve_slope,
     mean_aerodynamic_chord,
     neutral_point,
+    tail_contribution,
 )
 from cdadt.models import AerodynamicLoads, FlightCondition, LoadsError, TrapezoidalPlanform
-from cdadt.models.contract import contract_problems, moment_support_problem
+from cdadt.models.contract import contract_problems, moment_slope_problem, moment_support_problem
 from cdadt.models.errors import numpy_failure
 from cdadt.schema import DYNAMIC_PRESSURE, NODE_INPUTS, WING_INPUTS
 
@@ -131,9 +134,9 @@ class TrimmedLoadsComp(om.ExplicitComponent):
     -----
     Inputs are :class:`~cdadt.adapter.mission.component.AerodynamicLoadsComp`'s and :data:`TRIM_INPUTS`.
     Outputs ``drag`` (N), ``CL_wing`` and ``CL_tail`` (on the tail's own area) carry partials;
-    ``static_margin`` and ``neutral_point`` (mean aerodynamic chords) and ``CD_trim`` (the trim
-    drag: the trimmed drag coefficient less the model's at the flight CL, untrimmed) are for
-    reporting only.
+    so does ``static_margin`` (mean aerodynamic chords) for a model with ``moment_slope_gradients``.
+    ``neutral_point`` and ``CD_trim`` (the trim drag: the trimmed drag coefficient less the
+    model's at the flight CL, untrimmed) are for reporting only.
     """
 
     def initialize(self) -> None:
@@ -166,6 +169,9 @@ class TrimmedLoadsComp(om.ExplicitComponent):
             "CL_tail": wing_lift | {"tail_area"},
             "drag": wing_lift | set(model.DRAG_DEPENDS_ON) | {"tail_area"},
         }
+        if moment_slope_problem(model) is None:
+            # the tail's term in Mach and every wing and tail number; the wing's centre through its lift
+            self._depends["static_margin"] = wing_lift | {"mach", "area", "AR", "sweep", "taper", "tail_area"}
         nodes = np.arange(nn)
         column = np.zeros(nn, dtype=int)
         self.declare_partials("drag", DYNAMIC_PRESSURE, rows=nodes, cols=nodes)
@@ -227,6 +233,11 @@ class TrimmedLoadsComp(om.ExplicitComponent):
         try:
             drag_gradients = trim.model.drag_gradients(trim.wing_condition, trim.planform)
             moment_gradients = trim.model.moment_gradients(trim.wing_condition, trim.planform)
+            slope_gradients = (
+                trim.model.moment_slope_gradients(trim.wing_condition, trim.planform)
+                if "static_margin" in self._depends
+                else {}
+            )
         except (LoadsError, ValueError) as exc:
             if numpy_failure(exc):
                 raise
@@ -237,6 +248,8 @@ class TrimmedLoadsComp(om.ExplicitComponent):
             moment_gradients = {**moment_gradients, "mach": moment_gradients["mach"] * sign}
         if "mach" in drag_gradients:
             drag_gradients = {**drag_gradients, "mach": drag_gradients["mach"] * sign}
+        if "mach" in slope_gradients:
+            slope_gradients = {**slope_gradients, "mach": slope_gradients["mach"] * sign}
         cl, wing_lift, cg = trim.condition.CL, trim.wing_lift, inputs[TRIM_INPUTS["cg"][0]].item()
         tail_area = inputs[TRIM_INPUTS["tail_area"][0]].item()
         arm, chord = trim.arm, trim.chord
@@ -260,6 +273,7 @@ class TrimmedLoadsComp(om.ExplicitComponent):
         q, area = inputs[DYNAMIC_PRESSURE], trim.planform.area
         cd = trim.wing_drag + tail_cd
         partials["drag", DYNAMIC_PRESSURE] = cd * area
+        margin = self._static_margin_partials(inputs, trim, slope_gradients, sign) if slope_gradients else {}
         for output, names in self._depends.items():
             for name in names:
                 d_lift = lift.get(name, 0.0)
@@ -268,6 +282,11 @@ class TrimmedLoadsComp(om.ExplicitComponent):
                     value = d_lift
                 elif output == "CL_tail":
                     value = d_tail
+                elif output == "static_margin":
+                    # the wing's centre is 1/4 - dCm/dCL at the wing's lift
+                    value = margin.get(name, 0.0) - slope_gradients["CL"] * d_lift
+                    if name != "CL":
+                        value = value - np.asarray(slope_gradients.get(name, 0.0), dtype=float)
                 else:
                     direct = drag_gradients.get(name, 0.0) if name != "CL" else 0.0
                     d_cd = (
@@ -279,6 +298,26 @@ class TrimmedLoadsComp(om.ExplicitComponent):
                     value = q * area * d_cd + (cd * q if name == "area" else 0.0)
                 key = NODE_INPUTS[name][0] if name in NODE_INPUTS else _scalar_input(name)
                 partials[output, key] = np.broadcast_to(value, (nn,))
+
+    def _static_margin_partials(
+        self, inputs: Any, trim: _Trim, slope_gradients: dict[str, np.ndarray], sign: np.ndarray
+    ) -> dict[str, Any]:
+        """Return the static margin's derivatives but the wing centre's: the tail's term and the CG."""
+        tail = self.options["tail"]
+        planform = trim.planform
+        clipped = trim.condition.mach < 0.95  # the slope relation is evaluated at Mach 0.95 above it
+        _, gradients = tail_contribution(
+            (planform.area, planform.aspect_ratio, planform.sweep, planform.taper),
+            (tail.aspect_ratio, tail.sweep_deg, tail.taper),
+            inputs[TRIM_INPUTS["tail_area"][0]].item(),
+            inputs[TRIM_INPUTS["tail_arm"][0]].item(),
+            tail.efficiency,
+            tail.downwash_gradient,
+            np.minimum(trim.condition.mach, 0.95),
+        )
+        gradients["mach"] = gradients["mach"] * np.where(clipped, sign, 0.0)
+        gradients["cg"] = -1.0
+        return gradients
 
     def _evaluate(self, inputs: Any) -> _Trim:
         """Return the trimmed evaluation at ``inputs``, reusing the last one if nothing changed."""
