@@ -45,6 +45,7 @@ from cdadt.adapter.trim_relations import (
     neutral_point,
     tail_contribution,
 )
+from cdadt.cases.trim import CG_INPUT
 from cdadt.models import AerodynamicLoads, FlightCondition, LoadsError, TrapezoidalPlanform
 from cdadt.models.contract import contract_problems, moment_slope_problem, moment_support_problem
 from cdadt.models.errors import numpy_failure
@@ -55,7 +56,7 @@ __all__ = ["TRIM_INPUTS", "TailSettings", "TrimmedLoadsComp", "tail_settings"]
 TRIM_INPUTS: dict[str, tuple[str, str | None]] = {
     "tail_area": ("ac|geom|hstab|S_ref", "m**2"),
     "tail_arm": ("ac|geom|hstab|c4_to_wing_c4", "m"),
-    "cg": ("ac|trim|cg_mac", None),
+    "cg": (CG_INPUT, None),
 }
 """The scalar inputs trim adds: OpenConcept's tail area and arm, and the CG in mean aerodynamic chords.
 

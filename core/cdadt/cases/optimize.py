@@ -14,11 +14,16 @@ flown by ``cdadt optimize``::
     tofl = { upper = 1600.0, units = "m" }
     span = { upper = 36.0, units = "m" }
     climb_throttle = { upper = 1.05 }
+    static_margin = { lower = 0.10 }                           # a trimmed case's, in MACs
+    tail_CL = { lower = -0.6, upper = 0.6 }                    # a trimmed case's tail authority
 
     [optimize.driver]
     optimizer = "SLSQP"
     maxiter = 100
     tol = 1e-6
+
+A trimmed case (one with a ``[trim]`` section) may also make its CG, ``"ac|trim|cg_mac"`` in
+mean aerodynamic chords, a design variable.
 
 Each band is read by :func:`cdadt.cases.band.parse_band`, the band syntax every case section
 that ranges over a quantity shares. Whether a band's units fit its quantity, and whether a design
@@ -39,6 +44,7 @@ from cdadt import schema
 from cdadt.cases.band import Band, parse_band
 from cdadt.cases.errors import CaseError
 from cdadt.cases.inputs import AIRCRAFT_INPUTS
+from cdadt.cases.trim import CG_INPUT, CG_RANGE
 from cdadt.cases.validation import check_band, check_keys, integer, positive, require_table
 from cdadt.schema import objective_result
 
@@ -48,6 +54,7 @@ __all__ = [
     "MAX_DRIVER_ITERATIONS",
     "OBJECTIVES",
     "OPTIMIZERS",
+    "TRIM_CONSTRAINTS",
     "DriverSettings",
     "OptimizeSettings",
     "optimize_case_path",
@@ -77,13 +84,20 @@ CONSTRAINTS: Mapping[str, str | None] = MappingProxyType(
         "span": "m",
         **OBJECTIVES,
         **{f"{phase}_throttle": None for phase in THROTTLE_PHASES},
+        "static_margin": None,
+        "tail_CL": None,
     }
 )
 """Each quantity an optimization can constrain, and the units a bare limit is read in.
 
 ``tofl`` is the balanced field length, ``span`` the wing span √(S_ref·AR), ``<phase>_throttle``
-the throttle at every node of that phase (each node is one constraint).
+the throttle at every node of that phase (each node is one constraint). ``static_margin`` (mean
+aerodynamic chords) and ``tail_CL`` (the tail's lift coefficient on its own area) are a trimmed
+case's, at every node of every flight phase (:data:`TRIM_CONSTRAINTS`).
 """
+
+TRIM_CONSTRAINTS = ("static_margin", "tail_CL")
+"""The constraints only a trimmed case (one with a ``[trim]`` section) has."""
 
 COUNT_INPUTS = frozenset(
     {
@@ -170,8 +184,11 @@ def parse_optimize(table: Any) -> OptimizeSettings:
     design = {}
     for name, entry in design_table.items():
         key = f"optimize.design.{name}"
+        if name == CG_INPUT:
+            design[name] = _cg_band(key, entry)
+            continue
         if name not in AIRCRAFT_INPUTS:
-            allowed = ", ".join(n for n in AIRCRAFT_INPUTS if n not in COUNT_INPUTS)
+            allowed = ", ".join([*(n for n in AIRCRAFT_INPUTS if n not in COUNT_INPUTS), f"{CG_INPUT} (trimmed)"])
             raise CaseError(f"{key} is not a scalar aircraft input; the design inputs are: {allowed}")
         if name in COUNT_INPUTS:
             raise CaseError(f"{key} counts something (an integer), so it cannot be a continuous design variable")
@@ -201,6 +218,19 @@ OBJECTIVE_REF_RANGE = (1.0, 1e9)
 scaled objective is far from order one and SLSQP's line search fails."""
 
 
+def _cg_band(key: str, entry: Any) -> Band:
+    """Return a band of the trimmed CG, dimensionless and inside :data:`CG_RANGE`."""
+    band = parse_band(key, entry, require="both")
+    if band.units is not None:
+        raise CaseError(f"{key}.units: the CG is in mean aerodynamic chords and takes no units, got {band.units!r}")
+    low, high = CG_RANGE
+    if not (low < band.lower and band.upper < high):
+        raise CaseError(
+            f"{key} must lie in ({low:g}, {high:g}) mean aerodynamic chords, got [{band.lower!r}, {band.upper!r}]"
+        )
+    return band
+
+
 def _check_attainable(key: str, name: str, band: Band) -> None:
     """Refuse a constraint no design can meet: a positive quantity below zero, a throttle beyond its range."""
     if name.endswith("_throttle"):
@@ -210,6 +240,8 @@ def _check_attainable(key: str, name: str, band: Band) -> None:
                 f"{key} can never be met: a throttle is from {low:g} to {high:g} (OpenConcept's steady-flight "
                 f"balance), got lower={band.lower!r}, upper={band.upper!r}"
             )
+    elif name in TRIM_CONSTRAINTS:
+        return  # a static margin or a tail's lift may be of either sign
     elif band.upper is not None and band.upper <= 0.0:
         raise CaseError(f"{key} can never be met: {name} is positive, got upper={band.upper!r}")
 

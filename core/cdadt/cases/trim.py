@@ -23,7 +23,16 @@ from typing import Any
 
 from cdadt.cases.errors import CaseError
 
-__all__ = ["TrimSettings", "parse_trim"]
+__all__ = ["CG_INPUT", "CG_RANGE", "TrimSettings", "parse_trim"]
+
+CG_INPUT = "ac|trim|cg_mac"
+"""The CG's input in a trimmed analysis, mean aerodynamic chords aft of the chord's leading edge.
+
+A design variable of an ``[optimize]`` section when the case has a ``[trim]`` section.
+"""
+
+CG_RANGE = (-1.0, 2.0)
+"""The open interval a CG (``trim.cg``, or a band of :data:`CG_INPUT`) must lie in."""
 
 
 @dataclass(frozen=True)
@@ -49,7 +58,7 @@ class TrimSettings:
 
 
 _BOUNDS = {
-    "cg": (-1.0, 2.0, False, False),
+    "cg": (*CG_RANGE, False, False),
     "tail_span_efficiency": (0.0, 1.2, False, True),
     "tail_efficiency": (0.0, 1.2, False, True),
     "downwash_gradient": (0.0, 1.0, True, False),

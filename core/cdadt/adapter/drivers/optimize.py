@@ -124,7 +124,7 @@ class OptimizationStudy:
         provenance: Mapping[str, Any] | None = None,
     ) -> None:
         self.study = Study(case, model=model, configure=self._configure, progress=progress, iprint=iprint)
-        self.settings = check_optimize(self.study.case)
+        self.settings = check_optimize(self.study.case, self.study.model)
         self._on_evaluation = on_evaluation
         self._record = record
         self._provenance = provenance

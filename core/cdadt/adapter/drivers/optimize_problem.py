@@ -15,11 +15,16 @@ import numpy as np
 import openmdao.api as om
 from openmdao.utils.units import convert_units
 
+from cdadt.adapter.drivers.trim_responses import SUBSYSTEM as TRIM_RESPONSES
+from cdadt.adapter.drivers.trim_responses import connect_trim_responses
 from cdadt.adapter.mission.analysis import TOFL
 from cdadt.adapter.solve.study import OpenMDAOUnits
 from cdadt.cases import AIRCRAFT_INPUTS, Band, Case, CaseError, OptimizeSettings
-from cdadt.cases.optimize import CONSTRAINTS, OBJECTIVES
+from cdadt.cases.optimize import CONSTRAINTS, OBJECTIVES, TRIM_CONSTRAINTS
+from cdadt.cases.trim import CG_INPUT
 from cdadt.cases.validation import check_band, check_units
+from cdadt.models import AerodynamicLoads
+from cdadt.models.contract import moment_slope_problem
 from cdadt.schema import LOADS_INPUTS, PLANFORM_FIELDS, WING_AREA, WING_ASPECT_RATIO, objective_result
 
 __all__ = [
@@ -52,6 +57,8 @@ def response_path(name: str) -> str:
         return SPAN
     if name.endswith("_throttle"):
         return f"mission.{name.removesuffix('_throttle')}.throttle"
+    if name in TRIM_CONSTRAINTS:
+        return f"{TRIM_RESPONSES}.{name}"
     raise KeyError(name)
 
 
@@ -81,7 +88,7 @@ class WingSpanComp(om.ExplicitComponent):
         partials["span", "AR"] = inputs["S_ref"] / (2.0 * span)
 
 
-def check_optimize(case: Case) -> OptimizeSettings:
+def check_optimize(case: Case, model: type[AerodynamicLoads] | None = None) -> OptimizeSettings:
     """Return the case's ``[optimize]`` section, its units and starting design checked.
 
     Raises
@@ -89,14 +96,24 @@ def check_optimize(case: Case) -> OptimizeSettings:
     CaseError
         If the case has no ``[optimize]`` section, a band's units cannot be converted to its
         quantity's, a design variable's start lies outside its band, or the objective is also
-        constrained.
+        constrained; if the CG, the static margin or the tail's lift is named in an untrimmed
+        case, or the static margin is constrained with a ``model`` whose aerodynamic centre has
+        no derivatives (``moment_slope_gradients``).
     """
     settings = case.optimize
     if settings is None:
         raise CaseError(f"{case.source}: the case has no [optimize] section; see `cdadt optimize --help`")
+    _check_trimmed(case, settings, model)
     aircraft = case.aircraft_inputs()
     for name, band in settings.design.items():
         key = f"{case.source}: optimize.design.{name}"
+        if name == CG_INPUT:
+            if not band.contains(case.trim.cg):
+                raise CaseError(
+                    f"{key}: the start {case.trim.cg:g} (the case's trim.cg) lies outside the band "
+                    f"[{band.lower:g}, {band.upper:g}]: widen the band, or move trim.cg into it"
+                )
+            continue
         check_band(key, name, (band.lower, band.upper), band.units, OpenMDAOUnits)
         start = aircraft[name]
         value = start.value
@@ -114,6 +131,22 @@ def check_optimize(case: Case) -> OptimizeSettings:
             raise CaseError(f"{key}: {name} is the objective; it cannot also be constrained")
         check_units(key, band.units, CONSTRAINTS[name], OpenMDAOUnits)
     return settings
+
+
+def _check_trimmed(case: Case, settings: OptimizeSettings, model: type[AerodynamicLoads] | None) -> None:
+    """Refuse the trimmed design variable and constraints in an untrimmed case, or without their gradients."""
+    trimmed_names = [name for name in settings.design if name == CG_INPUT]
+    trimmed_names += [name for name in settings.constraints if name in TRIM_CONSTRAINTS]
+    if trimmed_names and case.trim is None:
+        section = "design" if trimmed_names[0] == CG_INPUT else "constraints"
+        raise CaseError(
+            f"{case.source}: optimize.{section}.{trimmed_names[0]} needs a trimmed mission: add a [trim] section "
+            "(e.g. [trim] cg = 0.30)"
+        )
+    if "static_margin" in settings.constraints and model is not None:
+        refused = moment_slope_problem(model)
+        if refused:
+            raise CaseError(f"{case.source}: optimize.constraints.static_margin has no gradient: {refused}")
 
 
 def _unit_text(units: str | None) -> str:
@@ -142,6 +175,9 @@ def add_optimization(
     for name, band in settings.design.items():
         scaling = {"ref0": band.lower, "ref": band.upper} if driver_settings.design_scaling == "band" else {}
         model.add_design_var(name, lower=band.lower, upper=band.upper, units=_units(band, name), **scaling)
+    trimmed = tuple(name for name in TRIM_CONSTRAINTS if name in settings.constraints)
+    if trimmed:
+        connect_trim_responses(model, model.options["num_nodes"], trimmed)
     limits, labels = {}, {}
     objective_units = OBJECTIVES[settings.objective]
     model.add_objective(response_path(settings.objective), ref=driver_settings.objective_ref, units=objective_units)
@@ -156,4 +192,4 @@ def add_optimization(
 
 
 def _units(band: Band, name: str) -> str | None:
-    return band.units or AIRCRAFT_INPUTS[name]
+    return band.units or AIRCRAFT_INPUTS.get(name)  # the trimmed CG is not among them: dimensionless
