@@ -52,6 +52,7 @@ def test_the_trim_block_reports_the_stability_and_the_trim_drag(flown):
     assert trim["trim_drag_counts"] == pytest.approx(cruise[1] * 1e4, rel=1e-14)
     assert "trim" not in untrimmed.as_dict()  # an untrimmed run's JSON is unchanged
     assert result.block_fuel_kg > untrimmed.block_fuel_kg
+    assert result.tofl_m != untrimmed.tofl_m  # the takeoff phases are flown trimmed too
     assert set(result.profile["cruise"]) >= {"CL_tail", "drag_N"} and "CL_tail" not in untrimmed.profile["cruise"]
 
 
@@ -74,3 +75,16 @@ def test_trimmed_block_fuel_totals_match_finite_differences_for_the_wing_and_the
     _, errors = block_fuel_totals(study.problem, wrt=WING_AND_CG)
     assert set(errors) == set(WING_AND_CG)
     assert max(errors.values()) < 1e-5, errors
+
+
+@pytest.mark.slow
+def test_cdadt_run_json_of_the_shipped_trimmed_case_reports_the_trim_block(cdadt_main):
+    from importlib import resources
+
+    case = str(resources.files("cdadt.cases").joinpath("b738_trim.toml"))
+    ran = cdadt_main("run", case, "--model", "parabolic_polar", "--set", "mission.num_nodes=3", "--json")
+    assert ran.returncode == 0, ran.stderr
+    document = json.loads(ran.stdout)
+    assert document["converged"] and document["trim"]["trimmed"] is True
+    assert tuple(document["trim"]) == TRIM_KEYS
+    assert document["trim"]["cg_mac"] == 0.30

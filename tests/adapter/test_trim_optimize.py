@@ -123,3 +123,17 @@ def test_a_polar_trimmed_wing_optimization_moves_the_cg_aft_until_the_static_mar
     low, high = result.optimum.trim["tail_CL"]
     assert -0.5 - 1e-6 <= low <= high <= 0.5 + 1e-6
     assert result.objective_final < result.objective_initial
+
+
+@pytest.mark.slow
+def test_the_shipped_trimmed_wing_optimization_converges_with_the_lattice_and_its_static_margin_met():
+    # the shipped case, its model (vortex_lattice), at 3 nodes per phase for the test's time (~90 s)
+    study = OptimizationStudy(parse_case(_table(), CASE))
+    result = study.optimize()
+    assert result.model == "vortex_lattice"
+    assert result.success, result.message
+    margin = result.constraints["static_margin"]
+    assert margin.final >= 0.25 - 1e-6 and margin.active
+    assert result.optimum.converged and result.optimum.trim["static_margin"] >= 0.25 - 1e-6
+    assert result.design["ac|trim|cg_mac"].final > 0.30  # the CG goes aft until the margin binds
+    assert result.objective_final < result.objective_initial
