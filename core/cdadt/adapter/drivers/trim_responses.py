@@ -9,6 +9,8 @@ of ``len(PHASES) * num_nodes`` entries, each an identity of its phase's node, de
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -18,7 +20,7 @@ from cdadt.cases import PHASES
 
 __all__ = ["RESPONSES", "TrimResponsesComp", "connect_trim_responses"]
 
-RESPONSES = {"static_margin": "static_margin", "tail_CL": "CL_tail"}
+RESPONSES: Mapping[str, str] = MappingProxyType({"static_margin": "static_margin", "tail_CL": "CL_tail"})
 """Constraint name -> the :class:`~cdadt.adapter.trim.TrimmedLoadsComp` output it stacks."""
 
 SUBSYSTEM = "trim_responses"
