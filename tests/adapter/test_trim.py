@@ -67,7 +67,7 @@ def test_partials_match_finite_differences_and_undeclared_ones_are_zero(make, ta
     declared = {(of, wrt) for of, wrt in problem.model.trim._declared_partials_patterns}
     assert ("static_margin", "ac|geom|wing|AR") in declared  # both models offer their moment slope's derivatives
     for (of, wrt), entry in data["trim"].items():
-        if of in ("neutral_point", "CD_trim"):
+        if of == "neutral_point":
             continue  # for reporting only: no partials
         estimate = entry["J_fd"]
         analytic = entry.get("J_fwd", np.zeros_like(estimate))

@@ -13,6 +13,7 @@ from cdadt.cases import PHASES, parse_case, read_case_table
 
 CG = "ac|trim|cg_mac"
 WING_AND_CG = ("ac|geom|wing|S_ref", "ac|geom|wing|AR", "ac|geom|wing|c4sweep", "ac|geom|wing|taper", CG)
+WING_AND_E = ("ac|geom|wing|S_ref", "ac|geom|wing|AR", "ac|aero|polar|e")
 CAMBERED = {"name": "parabolic_polar", "cm0": -0.02, "x_ac": 0.34}
 
 
@@ -48,8 +49,12 @@ def test_the_trim_block_reports_the_stability_and_the_trim_drag(flown):
     assert low <= high < 0.0  # the aerodynamic centre aft of the CG and a nose-down camber: a download
     assert 0.0 < trim["trim_drag_counts"] < 50.0
     # the trim drag is the tail's induced drag and the wing's extra lift, on the model's own polar
-    cruise = problem.get_val("mission.cruise.acmodel.aero_loads.CD_trim")
-    assert trim["trim_drag_counts"] == pytest.approx(cruise[1] * 1e4, rel=1e-14)
+    loads = "mission.cruise.acmodel.aero_loads."
+    cl, cd0, q = (problem.get_val(loads + name)[1] for name in ("fltcond|CL", "CD0", "fltcond|q"))
+    area, aspect_ratio, e = (problem.get_val(loads + name).item() for name in WING_AND_E)
+    trimmed = problem.get_val(loads + "drag", units="N")[1] / (q * area)
+    at_flight_lift = cd0 + cl**2 / (np.pi * e * aspect_ratio)  # the polar's, untrimmed
+    assert trim["trim_drag_counts"] == pytest.approx((trimmed - at_flight_lift) * 1e4, rel=1e-9)
     assert "trim" not in untrimmed.as_dict()  # an untrimmed run's JSON is unchanged
     assert result.block_fuel_kg > untrimmed.block_fuel_kg
     assert result.tofl_m != untrimmed.tofl_m  # the takeoff phases are flown trimmed too

@@ -12,10 +12,10 @@ it solves for the wing's lift :math:`C_{L,w}` and the tail's :math:`C_{L,h}`:
    C_m(C_{L,w}) + C_{L,w} (h - h_0) - \sigma C_{L,h}\, \frac{l_h - (h - h_0)\bar c}{\bar c} = 0,
 
 that is :math:`R(C_{L,w}) = C_m(C_{L,w}) + \ell C_{L,w} - C_L (\ell - h + h_0) = 0` with
-:math:`\ell = l_h/\bar c`, by Newton's method on the loads model's own Cm and dCm/dCL. The tail's
-own moment and the thrust line's moment about the CG are neglected; the tail's lift acts at its
-quarter chord. The drag that reaches OpenConcept is the model's at the wing's lift plus the
-tail's induced drag, both on :math:`S`:
+:math:`\ell = l_h/\bar c`, by secant steps on the loads model's own Cm (its dCm/dCL is asked for
+once, at the trimmed lift). The tail's own moment and the thrust line's moment about the CG are
+neglected; the tail's lift acts at its quarter chord. The drag that reaches OpenConcept is the
+model's at the wing's lift plus the tail's induced drag, both on :math:`S`:
 
 .. math:: C_D = C_{D,\text{model}}(C_{L,w}) + \frac{(C_L - C_{L,w})^2}{\sigma\, \pi e_h A\!R_h}.
 
@@ -25,8 +25,7 @@ C_{L,w})`), declared for exactly the inputs they involve. The static margin
 (:mod:`cdadt.adapter.trim_relations`) carries partials when the model offers the derivatives of
 its moment slope (``moment_slope_gradients``: the wing's aerodynamic centre moves with the
 planform, the Mach number and the wing's lift); the tail's term is differentiated here. Without
-them, and always for the neutral point and the trim drag ``CD_trim``, the outputs are for
-reporting only.
+them, and always for the neutral point, the outputs are for reporting only.
 """
 
 from __future__ import annotations
@@ -45,13 +44,21 @@ from cdadt.adapter.trim_relations import (
     neutral_point,
     tail_contribution,
 )
+from cdadt.adapter.trim_tail import TailSettings, tail_settings
 from cdadt.cases.trim import CG_INPUT
 from cdadt.models import AerodynamicLoads, FlightCondition, LoadsError, TrapezoidalPlanform
 from cdadt.models.contract import contract_problems, moment_slope_problem, moment_support_problem
 from cdadt.models.errors import numpy_failure
 from cdadt.schema import DYNAMIC_PRESSURE, NODE_INPUTS, WING_INPUTS
 
-__all__ = ["TRIM_INPUTS", "TailSettings", "TrimmedLoadsComp", "tail_settings"]
+__all__ = [
+    "INPUT_NAMES",
+    "TRIM_INPUTS",
+    "TailSettings",
+    "TrimmedLoadsComp",
+    "tail_settings",
+    "untrimmed_drag_coefficient",
+]
 
 TRIM_INPUTS: dict[str, tuple[str, str | None]] = {
     "tail_area": ("ac|geom|hstab|S_ref", "m**2"),
@@ -64,40 +71,8 @@ The CG's name is in the ``ac|`` namespace so that OpenConcept's mission promotes
 as it does the aircraft data.
 """
 
-_NEWTON_STEPS = 30
+_TRIM_STEPS = 30
 _REFERENCE = 0.25  # the quarter chord of the mean aerodynamic chord, where Cm is taken
-
-
-@dataclass(frozen=True)
-class TailSettings:
-    r"""The horizontal tail's shape and efficiencies (its area and arm are inputs of the component).
-
-    Defaults are the B738 case's tail (``ac|geom|hstab|AR``, ``c4sweep``, ``taper``).
-
-    Attributes
-    ----------
-    aspect_ratio : float
-        Tail aspect ratio. Default 6.16.
-    sweep_deg : float
-        Tail quarter-chord sweep, degrees. Default 30.
-    taper : float
-        Tail taper ratio, for its half-chord sweep. Default 0.203.
-    span_efficiency : float
-        Oswald efficiency of the tail's induced drag. Default 0.8.
-    efficiency : float
-        Dynamic pressure at the tail over the freestream's, :math:`\eta_h`. Default 0.9
-        (Raymer's typical value for a tail behind the wing).
-    downwash_gradient : float or None
-        :math:`d\varepsilon/d\alpha` at the tail; ``None`` (default) computes it from the wing
-        (:func:`~cdadt.adapter.trim_relations.downwash_gradient`).
-    """
-
-    aspect_ratio: float = 6.16
-    sweep_deg: float = 30.0
-    taper: float = 0.203
-    span_efficiency: float = 0.8
-    efficiency: float = 0.9
-    downwash_gradient: float | None = None
 
 
 @dataclass(frozen=True)
@@ -136,8 +111,8 @@ class TrimmedLoadsComp(om.ExplicitComponent):
     Inputs are :class:`~cdadt.adapter.mission.component.AerodynamicLoadsComp`'s and :data:`TRIM_INPUTS`.
     Outputs ``drag`` (N), ``CL_wing`` and ``CL_tail`` (on the tail's own area) carry partials;
     so does ``static_margin`` (mean aerodynamic chords) for a model with ``moment_slope_gradients``.
-    ``neutral_point`` and ``CD_trim`` (the trim drag: the trimmed drag coefficient less the
-    model's at the flight CL, untrimmed) are for reporting only.
+    ``neutral_point`` is for reporting only, as is :func:`untrimmed_drag_coefficient` (what the
+    trim drag is measured from), which is evaluated for a report rather than at every solve.
     """
 
     def initialize(self) -> None:
@@ -161,7 +136,6 @@ class TrimmedLoadsComp(om.ExplicitComponent):
         self.add_output("CL_tail", val=0.0, shape=(nn,))
         self.add_output("static_margin", val=0.0, shape=(nn,))
         self.add_output("neutral_point", val=0.0, shape=(nn,))
-        self.add_output("CD_trim", val=0.0, shape=(nn,))
 
         # What the wing's lift depends on: the trim equation's own inputs and the moment's.
         wing_lift = {"CL", "cg", "tail_arm", "area", "AR", "taper", *model.MOMENT_DEPENDS_ON}
@@ -196,16 +170,6 @@ class TrimmedLoadsComp(om.ExplicitComponent):
         point = self._neutral_point(inputs, trim)
         outputs["neutral_point"] = point
         outputs["static_margin"] = point - inputs[TRIM_INPUTS["cg"][0]].item()
-        outputs["CD_trim"] = cd - self._untrimmed_drag(trim)
-
-    def _untrimmed_drag(self, trim: _Trim) -> np.ndarray:
-        """Return the model's drag coefficient with the wing carrying the whole flight lift, untrimmed."""
-        try:
-            return np.asarray(trim.model.coefficients(trim.condition, trim.planform).CD, dtype=float)
-        except (LoadsError, ValueError) as exc:
-            if numpy_failure(exc):
-                raise
-            raise om.AnalysisError(f"{self.msginfo}: {self.options['model'].model_name}: {exc}") from exc
 
     def _neutral_point(self, inputs: Any, trim: _Trim) -> np.ndarray:
         tail = self.options["tail"]
@@ -329,26 +293,7 @@ class TrimmedLoadsComp(om.ExplicitComponent):
             return self._last
         model_class: type[AerodynamicLoads] = self.options["model"]
         try:
-            planform = TrapezoidalPlanform(
-                area=inputs[WING_INPUTS["area"][0]].item(),
-                aspect_ratio=inputs[WING_INPUTS["AR"][0]].item(),
-                sweep=inputs[WING_INPUTS["sweep"][0]].item(),
-                taper=inputs[WING_INPUTS["taper"][0]].item(),
-            )
-            condition = FlightCondition(
-                CL=inputs["fltcond|CL"],
-                mach=np.abs(inputs["fltcond|M"]),
-                altitude=inputs["fltcond|h"],
-                dynamic_pressure=np.abs(inputs[DYNAMIC_PRESSURE]),
-            )
-            zero_lift_drag = np.array(inputs["CD0"], dtype=float)
-            zero_lift_drag.flags.writeable = False
-            model = model_class.build(
-                planform=planform,
-                span_efficiency=inputs[WING_INPUTS["e"][0]].item(),
-                zero_lift_drag=zero_lift_drag,
-                workspace=self.options["workspace"],
-            )
+            model, planform, condition = _built(inputs, model_class, self.options["workspace"])
             trim = self._trimmed(inputs, model, planform, condition, snapshot)
         except (LoadsError, ValueError) as exc:
             if numpy_failure(exc):
@@ -367,27 +312,48 @@ class TrimmedLoadsComp(om.ExplicitComponent):
         condition: FlightCondition,
         snapshot: np.ndarray,
     ) -> _Trim:
-        """Solve the trim equation at every node by Newton's method on the model's moment."""
+        """Solve the trim equation at every node: a chord step, then secant steps on the model's moment.
+
+        The trim residual's slope is the tail arm in chords (about 4 on a transport) plus the
+        moment's slope (a few hundredths), so a first step with the arm alone lands within a
+        few per cent of the error, and secant steps, which ask the model for coefficients only,
+        finish the root to rounding. The moment's slope, for the partials and the neutral point,
+        is asked for once, at the trimmed lift.
+        """
         chord, chord_gradient = mean_aerodynamic_chord(planform.area, planform.aspect_ratio, planform.taper)
         arm = inputs[TRIM_INPUTS["tail_arm"][0]].item() / chord
         cg = inputs[TRIM_INPUTS["cg"][0]].item()
         if not arm > 0.0:
             raise LoadsError(f"the tail arm ac|geom|hstab|c4_to_wing_c4 must be positive, got {arm * chord!r} m")
         target = condition.CL * (arm - cg + _REFERENCE)
+        tolerance = 1e-14 * np.maximum(1.0, np.abs(target))
+
+        def residual_at(lift: np.ndarray) -> tuple[np.ndarray, Any, FlightCondition]:
+            at = condition.replace(CL=lift)
+            coefficients = model.coefficients(at, planform)
+            return coefficients.Cm + arm * lift - target, coefficients, at
+
         wing_lift = target / arm  # the trim of a moment-free wing, the first iterate
-        declares_lift = "CL" in type(model).MOMENT_DEPENDS_ON
-        for _ in range(_NEWTON_STEPS):
-            wing_condition = condition.replace(CL=wing_lift)
-            moment = model.coefficients(wing_condition, planform).Cm
-            slope = model.moment_gradients(wing_condition, planform)["CL"] if declares_lift else 0.0 * moment
-            slope = np.asarray(slope, dtype=float)
-            residual = moment + arm * wing_lift - target
-            if np.all(np.abs(residual) <= 1e-14 * np.maximum(1.0, np.abs(target))):
+        residual, coefficients, wing_condition = residual_at(wing_lift)
+        slope_of_residual = np.full_like(wing_lift, arm)  # the chord step's
+        for _ in range(_TRIM_STEPS):
+            if np.all(np.abs(residual) <= tolerance):
                 break
-            wing_lift = wing_lift - residual / (slope + arm)
-        else:
+            step = -residual / slope_of_residual
+            wing_lift = wing_lift + step
+            previous = residual
+            residual, coefficients, wing_condition = residual_at(wing_lift)
+            moved = step != 0.0
+            secant = np.divide(residual - previous, step, out=slope_of_residual.copy(), where=moved)
+            slope_of_residual = np.where(np.isfinite(secant) & (secant != 0.0), secant, slope_of_residual)
+        if not np.all(np.abs(residual) <= tolerance):
             raise LoadsError(f"the trim did not converge (moment residual {np.max(np.abs(residual)):.3g})")
-        wing_drag = np.array(model.coefficients(wing_condition, planform).CD, dtype=float)
+        declares_lift = "CL" in type(model).MOMENT_DEPENDS_ON
+        if declares_lift:
+            slope = np.asarray(model.moment_gradients(wing_condition, planform)["CL"], dtype=float)
+        else:
+            slope = np.zeros_like(wing_lift)
+        wing_drag = np.array(coefficients.CD, dtype=float)
         return _Trim(
             inputs=snapshot,
             model=model,
@@ -403,23 +369,57 @@ class TrimmedLoadsComp(om.ExplicitComponent):
         )
 
 
-def tail_settings(trim: Any, aircraft: Any) -> TailSettings:
-    """Return the tail of a case's ``[trim]`` section (``TrimSettings``) on its aircraft data.
-
-    The shape is the aircraft's (``ac|geom|hstab|AR``, ``c4sweep`` in degrees, ``taper``), the
-    efficiencies and the downwash gradient the section's.
-    """
-    sweep = aircraft["ac|geom|hstab|c4sweep"]
-    if sweep.units not in (None, "deg"):
-        raise ValueError(f"ac|geom|hstab|c4sweep must be given in degrees for trim, got units {sweep.units!r}")
-    return TailSettings(
-        aspect_ratio=float(aircraft["ac|geom|hstab|AR"].value),
-        sweep_deg=float(sweep.value),
-        taper=float(aircraft["ac|geom|hstab|taper"].value),
-        span_efficiency=trim.tail_span_efficiency,
-        efficiency=trim.tail_efficiency,
-        downwash_gradient=trim.downwash_gradient,
+def _built(
+    values: Any, model_class: type[AerodynamicLoads], workspace: object
+) -> tuple[AerodynamicLoads, TrapezoidalPlanform, FlightCondition]:
+    """Return the model built on the component's input ``values``, its planform and the flight condition."""
+    planform = TrapezoidalPlanform(
+        area=values[WING_INPUTS["area"][0]].item(),
+        aspect_ratio=values[WING_INPUTS["AR"][0]].item(),
+        sweep=values[WING_INPUTS["sweep"][0]].item(),
+        taper=values[WING_INPUTS["taper"][0]].item(),
     )
+    condition = FlightCondition(
+        CL=values["fltcond|CL"],
+        mach=np.abs(values["fltcond|M"]),
+        altitude=values["fltcond|h"],
+        dynamic_pressure=np.abs(values[DYNAMIC_PRESSURE]),
+    )
+    zero_lift_drag = np.array(values["CD0"], dtype=float)
+    zero_lift_drag.flags.writeable = False
+    model = model_class.build(
+        planform=planform,
+        span_efficiency=values[WING_INPUTS["e"][0]].item(),
+        zero_lift_drag=zero_lift_drag,
+        workspace=workspace,
+    )
+    return model, planform, condition
+
+
+INPUT_NAMES: tuple[str, ...] = (
+    *(name for name, _ in NODE_INPUTS.values()),
+    DYNAMIC_PRESSURE,
+    *(name for name, _ in WING_INPUTS.values()),
+    *(name for name, _ in TRIM_INPUTS.values()),
+)
+"""The inputs of :class:`TrimmedLoadsComp`, by name."""
+
+
+def untrimmed_drag_coefficient(
+    values: Any, model_class: type[AerodynamicLoads], workspace: object = None
+) -> np.ndarray:
+    """Return the model's drag coefficient at every node with the wing carrying the whole flight lift.
+
+    ``values`` maps each of :data:`INPUT_NAMES` to a :class:`TrimmedLoadsComp`'s input (as
+    ``problem.get_val`` reads it); the trim drag is the component's drag coefficient less this.
+
+    Raises
+    ------
+    LoadsError
+        If the model cannot be built or evaluated there.
+    """
+    model, planform, condition = _built(values, model_class, workspace)
+    return np.asarray(model.coefficients(condition, planform).CD, dtype=float)
 
 
 def _scalar_input(name: str) -> str:

@@ -26,8 +26,9 @@ from typing import Any
 import numpy as np
 import openmdao.api as om
 
-from cdadt.adapter.trim import TRIM_INPUTS
+from cdadt.adapter.trim import INPUT_NAMES, TRIM_INPUTS, untrimmed_drag_coefficient
 from cdadt.cases import PHASES
+from cdadt.schema import DYNAMIC_PRESSURE, WING_AREA
 
 __all__ = ["TRIM_KEYS", "is_trimmed", "tail_lift_profile", "trim_summary"]
 
@@ -69,13 +70,24 @@ def trim_summary(problem: om.Problem, converged: bool = True) -> Mapping[str, An
     margin = np.concatenate(list(_per_phase(problem, "static_margin").values()))
     point = np.concatenate(list(_per_phase(problem, "neutral_point").values()))
     tail = np.concatenate(list(_per_phase(problem, "CL_tail").values()))
-    cruise = np.array(problem.get_val(_LOADS.format(phase="cruise", name="CD_trim")))
+    cruise = _cruise_trim_drag(problem)
     weakest = int(np.argmin(margin))
     return {
         "static_margin": float(margin[weakest]),
         "neutral_point_mac": float(point[weakest]),
         "cg_mac": float(np.asarray(problem.get_val(TRIM_INPUTS["cg"][0])).item()),
         "tail_CL": [float(tail.min()), float(tail.max())],
-        "trim_drag_counts": float(cruise[len(cruise) // 2] / COUNT),
+        "trim_drag_counts": float(cruise / COUNT),
         "trimmed": True,
     }
+
+
+def _cruise_trim_drag(problem: om.Problem) -> float:
+    """Return the trim drag coefficient at the cruise's middle node: trimmed less untrimmed, on S_ref."""
+    values = {name: np.array(problem.get_val(_LOADS.format(phase="cruise", name=name))) for name in INPUT_NAMES}
+    trimmed = np.array(problem.get_val(_LOADS.format(phase="cruise", name="drag"), units="N")) / (
+        values[DYNAMIC_PRESSURE] * values[WING_AREA].item()
+    )
+    untrimmed = untrimmed_drag_coefficient(values, problem.model.options["loads_model"], problem.model.workspace)
+    middle = len(trimmed) // 2
+    return float(trimmed[middle] - untrimmed[middle])
