@@ -44,6 +44,8 @@ def test_the_trim_block_reports_the_stability_and_the_trim_drag(flown):
     problem = study.problem
     margins = [problem.get_val(f"mission.{phase}.acmodel.aero_loads.static_margin") for phase in PHASES]
     assert trim["static_margin"] == pytest.approx(min(float(np.min(m)) for m in margins), rel=1e-14)
+    assert list(trim["static_margin_by_phase"]) == list(PHASES)
+    assert min(trim["static_margin_by_phase"].values()) == trim["static_margin"]
     assert trim["neutral_point_mac"] == pytest.approx(trim["static_margin"] + 0.30, rel=1e-12)
     low, high = trim["tail_CL"]
     assert low <= high < 0.0  # the aerodynamic centre aft of the CG and a nose-down camber: a download
@@ -93,3 +95,26 @@ def test_cdadt_run_json_of_the_shipped_trimmed_case_reports_the_trim_block(cdadt
     assert document["converged"] and document["trim"]["trimmed"] is True
     assert tuple(document["trim"]) == TRIM_KEYS
     assert document["trim"]["cg_mac"] == 0.30
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "model",
+    [{"name": "vortex_lattice", "section_cm0": -0.03}, {"name": "vortex_lattice", "add": [{"name": "korn_wave"}]}],
+    ids=["lattice", "lattice-buildup"],
+)
+def test_trimmed_against_untrimmed_with_the_lattice_and_a_buildup(model):
+    flown = {}
+    for trim in (None, {"cg": 0.30}):
+        table = read_case_table()
+        table["model"] = dict(model)
+        table["mission"]["num_nodes"] = 3
+        if trim is not None:
+            table["trim"] = trim
+        flown[trim is not None] = Study(parse_case(table, "lattice.toml")).run()
+    untrimmed, trimmed = flown[False], flown[True]
+    assert untrimmed.converged and trimmed.converged
+    # the swept wing's aerodynamic centre lies aft of the CG: the tail pulls down, trim costs fuel and field
+    assert trimmed.trim["tail_CL"][1] < 0.0 and trimmed.trim["trim_drag_counts"] > 0.0
+    assert trimmed.block_fuel_kg > untrimmed.block_fuel_kg
+    assert trimmed.tofl_m > untrimmed.tofl_m

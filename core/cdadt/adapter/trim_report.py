@@ -14,6 +14,8 @@ Read from the :class:`~cdadt.adapter.trim.TrimmedLoadsComp` of every flight phas
 ``trim_drag_counts``
     The trim drag at the middle node of the cruise, in counts (1 count = 1e-4 of CD on the
     wing's reference area): the trimmed drag coefficient less the model's at the flight CL.
+``static_margin_by_phase``
+    Each flight phase's smallest static margin, by phase.
 ``trimmed``
     ``True``.
 """
@@ -32,7 +34,15 @@ from cdadt.schema import DYNAMIC_PRESSURE, WING_AREA
 
 __all__ = ["TRIM_KEYS", "is_trimmed", "tail_lift_profile", "trim_summary"]
 
-TRIM_KEYS = ("static_margin", "neutral_point_mac", "cg_mac", "tail_CL", "trim_drag_counts", "trimmed")
+TRIM_KEYS = (
+    "static_margin",
+    "neutral_point_mac",
+    "cg_mac",
+    "tail_CL",
+    "trim_drag_counts",
+    "static_margin_by_phase",
+    "trimmed",
+)
 """The keys of the ``trim`` block, in the order they are reported."""
 
 COUNT = 1e-4
@@ -67,7 +77,8 @@ def trim_summary(problem: om.Problem, converged: bool = True) -> Mapping[str, An
         return None
     if not converged:
         return {**dict.fromkeys(TRIM_KEYS), "trimmed": True}
-    margin = np.concatenate(list(_per_phase(problem, "static_margin").values()))
+    by_phase = _per_phase(problem, "static_margin")
+    margin = np.concatenate(list(by_phase.values()))
     point = np.concatenate(list(_per_phase(problem, "neutral_point").values()))
     tail = np.concatenate(list(_per_phase(problem, "CL_tail").values()))
     cruise = _cruise_trim_drag(problem)
@@ -78,6 +89,7 @@ def trim_summary(problem: om.Problem, converged: bool = True) -> Mapping[str, An
         "cg_mac": float(np.asarray(problem.get_val(TRIM_INPUTS["cg"][0])).item()),
         "tail_CL": [float(tail.min()), float(tail.max())],
         "trim_drag_counts": float(cruise / COUNT),
+        "static_margin_by_phase": {phase: float(np.min(values)) for phase, values in by_phase.items()},
         "trimmed": True,
     }
 
