@@ -118,3 +118,16 @@ def test_trimmed_against_untrimmed_with_the_lattice_and_a_buildup(model):
     assert trimmed.trim["tail_CL"][1] < 0.0 and trimmed.trim["trim_drag_counts"] > 0.0
     assert trimmed.block_fuel_kg > untrimmed.block_fuel_kg
     assert trimmed.tofl_m > untrimmed.tofl_m
+
+
+@pytest.mark.slow
+def test_trimmed_lattice_block_fuel_totals_match_finite_differences_for_the_wing_and_the_cg(block_fuel_totals):
+    # every step of the difference is a new lattice: about a minute and a half at 3 nodes
+    table = read_case_table()
+    table["model"] = {"name": "vortex_lattice", "section_cm0": -0.03}
+    table["mission"]["num_nodes"] = 3
+    table["trim"] = {"cg": 0.30}
+    study = Study(parse_case(table, "lattice.toml"))
+    assert study.run().converged
+    _, errors = block_fuel_totals(study.problem, wrt=WING_AND_CG)
+    assert max(errors.values()) < 1e-5, errors
