@@ -82,11 +82,16 @@ def test_every_mission_command_flies_the_model_the_loader_names(cdadt, flown, mo
         assert names == [(name, dict(given)) for name, given in expected], command
     if model:
         # cdadt check resolves the same name, through the same model validation, in its worker
-        (target,) = discover([model[1]])
-        assert target.load_error is None
-        assert get_model(target.model).model_name == "+".join(name for name, _ in expected)
+        # (one target per configuration the model declares for the suite: the polar has two)
+        targets = discover([model[1]])
+        assert targets
+        for target in targets:
+            assert target.load_error is None
+            assert get_model(target.model).model_name == "+".join(name for name, _ in expected)
 
 
 def test_the_sweep_of_a_buildup_case_with_model_flies_the_polar_alone(cdadt, flown):
     cdadt("sweep", BUILDUP, "--model", "parabolic_polar", "--vary", "ac|geom|wing|AR=9.45:9.55:2")
-    assert flown == [(("parabolic_polar", {}),)] * 2
+    from cdadt_polar import PolarLoads
+
+    assert flown == [(("parabolic_polar", dict(PolarLoads.OPTIONS)),)] * 2  # the polar's default moment options
