@@ -238,7 +238,7 @@ class TrimmedLoadsComp(om.ExplicitComponent):
         q, area = inputs[DYNAMIC_PRESSURE], trim.planform.area
         cd = trim.wing_drag + tail_cd
         partials["drag", DYNAMIC_PRESSURE] = cd * area
-        margin = self._static_margin_partials(inputs, trim, slope_gradients, sign) if slope_gradients else {}
+        margin = self._static_margin_partials(inputs, trim, sign) if slope_gradients else {}
         for output, names in self._depends.items():
             for name in names:
                 d_lift = lift.get(name, 0.0)
@@ -264,13 +264,11 @@ class TrimmedLoadsComp(om.ExplicitComponent):
                 key = NODE_INPUTS[name][0] if name in NODE_INPUTS else _scalar_input(name)
                 partials[output, key] = np.broadcast_to(value, (nn,))
 
-    def _static_margin_partials(
-        self, inputs: Any, trim: _Trim, slope_gradients: dict[str, np.ndarray], sign: np.ndarray
-    ) -> dict[str, Any]:
+    def _static_margin_partials(self, inputs: Any, trim: _Trim, sign: np.ndarray) -> dict[str, Any]:
         """Return the static margin's derivatives but the wing centre's: the tail's term and the CG."""
         tail = self.options["tail"]
         planform = trim.planform
-        clipped = trim.condition.mach < 0.95  # the slope relation is evaluated at Mach 0.95 above it
+        below_clip = trim.condition.mach < 0.95  # the slope relation is evaluated at Mach 0.95 above it
         _, gradients = tail_contribution(
             (planform.area, planform.aspect_ratio, planform.sweep, planform.taper),
             (tail.aspect_ratio, tail.sweep_deg, tail.taper),
@@ -280,7 +278,7 @@ class TrimmedLoadsComp(om.ExplicitComponent):
             tail.downwash_gradient,
             np.minimum(trim.condition.mach, 0.95),
         )
-        gradients["mach"] = gradients["mach"] * np.where(clipped, sign, 0.0)
+        gradients["mach"] = gradients["mach"] * np.where(below_clip, sign, 0.0)
         gradients["cg"] = -1.0
         return gradients
 
