@@ -353,6 +353,11 @@ def test_every_new_check_is_listed_and_warns_until_the_next_minor_version():
         "between_samples",
         "composition",
         "isolation",
+        "moment_depends_on",
+        "moment_gradient_keys",
+        "moment_gradient_accuracy",
+        "moment_sparsity",
+        "moment_points_independent",
     }
     assert "a warning until 1.2" in provisional_note("between_samples")
     assert provisional_note("gradient_accuracy") == ""

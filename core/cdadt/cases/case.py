@@ -6,7 +6,7 @@ a value of the wrong type or an impossible number raises :class:`CaseError` nami
 *compatibility* needs unit tools, which :mod:`cdadt.adapter` hands to
 :func:`~cdadt.cases.validation.check_case_units`; this module imports the standard library only.
 
-A case file has up to six top-level entries, all optional::
+A case file has these top-level entries, all optional::
 
     title = "..."
     [model]      name = "parabolic_polar", and the model's options (e.g. spanwise_panels = 30);
@@ -17,6 +17,7 @@ A case file has up to six top-level entries, all optional::
     [overrides]  ac|... values replacing the aircraft data, e.g. "ac|geom|wing|AR" = 10.0
     [optimize]   objective, design bands, constraints, driver (see cdadt.cases.optimize)
     [sweep]      the inputs cdadt sweep varies and its design (see cdadt.cases.sweep)
+    [trim]       the CG and the tail's efficiencies of a trimmed mission (see cdadt.cases.trim)
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from cdadt.cases.inputs import AIRCRAFT_INPUTS
 from cdadt.cases.optimize import OptimizeSettings, parse_optimize
 from cdadt.cases.origins import Origins
 from cdadt.cases.sweep import SweepSettings, parse_sweep
+from cdadt.cases.trim import TrimSettings, parse_trim
 from cdadt.cases.validation import check_in_range, check_keys, integer, number, require_table, string, unit_string
 
 __all__ = [
@@ -187,6 +189,8 @@ class Case:
     optimize: OptimizeSettings | None = None
     sweep: SweepSettings | None = None
     """The ``[sweep]`` section, if the case has one."""
+    trim: TrimSettings | None = None
+    """The ``[trim]`` section, if the case has one: the mission is then flown trimmed."""
     origins: Origins | None = field(default=None, compare=False, repr=False)
 
     def where(self, key: str) -> str:
@@ -225,7 +229,7 @@ def parse_case(table: Mapping[str, Any], source: str = "<case>", origins: Origin
 
 
 def _parse(table: Mapping[str, Any], source: str, origins: Origins) -> Case:
-    check_keys("", table, ("title", "model", "mission", "solver", "aircraft", "overrides", "optimize", "sweep"))
+    check_keys("", table, ("title", "model", "mission", "solver", "aircraft", "overrides", "optimize", "sweep", "trim"))
     title = string("title", table.get("title", ""))
     if "aircraft" in table:
         aircraft = _aircraft("aircraft", require_table("aircraft", table["aircraft"]), complete=True)
@@ -241,6 +245,7 @@ def _parse(table: Mapping[str, Any], source: str, origins: Origins) -> Case:
         overrides=_aircraft("overrides", require_table("overrides", table.get("overrides", {})), complete=False),
         optimize=parse_optimize(table["optimize"]) if "optimize" in table else None,
         sweep=parse_sweep(table["sweep"]) if "sweep" in table else None,
+        trim=parse_trim(table["trim"]) if "trim" in table else None,
         origins=origins,
     )
 

@@ -34,6 +34,13 @@ from cdadt.conformance.contract_checks import (
     check_model_name,
 )
 from cdadt.conformance.derivative_checks import check_gradient_accuracy, check_sparsity
+from cdadt.conformance.moment_checks import (
+    check_moment_depends_on,
+    check_moment_gradient_accuracy,
+    check_moment_gradient_keys,
+    check_moment_points_independent,
+    check_moment_sparsity,
+)
 from cdadt.conformance.mutation_checks import check_input_mutation
 from cdadt.conformance.physics_checks import check_physical_drag
 from cdadt.conformance.precision_checks import check_double_precision
@@ -70,6 +77,7 @@ def all_checks() -> Iterator[Check]:
     yield check_model_name
     yield check_gradient_names
     yield check_drag_depends_on
+    yield check_moment_depends_on
     yield check_envelope
     yield check_drag_not_overridden
     yield check_option_variants
@@ -87,6 +95,10 @@ def all_checks() -> Iterator[Check]:
     yield check_between_samples
     yield check_gradient_accuracy
     yield check_sparsity
+    yield check_moment_gradient_keys
+    yield check_moment_gradient_accuracy
+    yield check_moment_sparsity
+    yield check_moment_points_independent
     yield check_composition
     yield check_adapter_partials
     yield check_bad_input
@@ -102,6 +114,11 @@ INTRODUCED: Mapping[str, tuple[int, int]] = MappingProxyType(
         "between_samples": (1, 1),
         "composition": (1, 1),
         "isolation": (1, 1),
+        "moment_depends_on": (1, 1),
+        "moment_gradient_keys": (1, 1),
+        "moment_gradient_accuracy": (1, 1),
+        "moment_sparsity": (1, 1),
+        "moment_points_independent": (1, 1),
     }
 )
 """The checks added after API 1.0, with the :data:`~cdadt.models.API_VERSION` that added each.

@@ -21,6 +21,9 @@ __all__ = [
     "envelope_problem",
     "gradient_names_problem",
     "model_name_problem",
+    "moment_depends_on_problem",
+    "moment_slope_problem",
+    "moment_support_problem",
     "requires_api_problem",
     "role_problem",
 ]
@@ -70,6 +73,57 @@ def depends_on_problem(cls: type[AerodynamicLoads]) -> str | None:
     return None
 
 
+def moment_depends_on_problem(cls: type[AerodynamicLoads]) -> str | None:
+    """Say why ``MOMENT_DEPENDS_ON`` is unusable: not a tuple of distinct known names, or no method behind it."""
+    declared = getattr(cls, "MOMENT_DEPENDS_ON", ())
+    if isinstance(declared, str) or not isinstance(declared, tuple | list):
+        return f"{cls.__qualname__}.MOMENT_DEPENDS_ON must be a tuple of names, got {declared!r}"
+    allowed = AerodynamicLoads.GRADIENT_NAMES + AerodynamicLoads.OPTIONAL_GRADIENT_NAMES
+    unknown = [name for name in declared if name not in allowed]
+    if unknown:
+        return f"{cls.__qualname__}.MOMENT_DEPENDS_ON names {unknown}, which are not among {allowed}"
+    if len(set(declared)) != len(declared):
+        return f"{cls.__qualname__}.MOMENT_DEPENDS_ON repeats a name: {tuple(declared)}"
+    if declared and cls.moment_gradients is AerodynamicLoads.moment_gradients:
+        return (
+            f"{cls.__qualname__}.MOMENT_DEPENDS_ON names {tuple(declared)}, but the class does not implement "
+            "moment_gradients"
+        )
+    return None
+
+
+def moment_support_problem(cls: type[AerodynamicLoads]) -> str | None:
+    """Say why ``cls`` cannot be trimmed: it declares no pitching-moment gradients (or declares them wrongly).
+
+    What a case that asks for trim refuses a model with, by name.
+    """
+    problem = moment_depends_on_problem(cls)
+    if problem:
+        return problem
+    if not getattr(cls, "MOMENT_DEPENDS_ON", ()):
+        return (
+            f"model {getattr(cls, 'model_name', cls.__qualname__)!r} offers no pitching-moment gradients "
+            "(its MOMENT_DEPENDS_ON is empty), which trim needs"
+        )
+    return None
+
+
+def moment_slope_problem(cls: type[AerodynamicLoads]) -> str | None:
+    """Say why ``cls``'s static margin has no gradient: it offers no moment gradients or none of its moment slope.
+
+    What a case that constrains the static margin refuses a model with, by name.
+    """
+    problem = moment_support_problem(cls)
+    if problem:
+        return problem
+    if cls.moment_slope_gradients is AerodynamicLoads.moment_slope_gradients or "CL" not in cls.MOMENT_DEPENDS_ON:
+        return (
+            f"model {getattr(cls, 'model_name', cls.__qualname__)!r} offers no derivatives of its moment slope "
+            "dCm/dCL (moment_slope_gradients), which the static margin's gradient needs"
+        )
+    return None
+
+
 def abstract_problem(cls: type[AerodynamicLoads]) -> str | None:
     """Say which abstract methods ``cls`` leaves unimplemented."""
     missing = sorted(getattr(cls, "__abstractmethods__", ()))
@@ -99,6 +153,7 @@ def contract_problems(obj: object) -> list[str]:
         model_name_problem,
         gradient_names_problem,
         depends_on_problem,
+        moment_depends_on_problem,
         envelope_problem,
         role_problem,
         requires_api_problem,

@@ -14,6 +14,16 @@ problem (:mod:`cdadt_oas.engine`) with respect to every mesh coordinate, chained
 mesh's Jacobian in (area, AR, sweep, taper) (:func:`cdadt_oas.mesh.mesh_jacobian`, forward mode
 through :meth:`~cdadt.models.TrapezoidalPlanform.geometry`) and through the polar fit and the Mach
 spline in closed form. No finite differences.
+
+The pitching moment is OpenAeroStruct's ``CM`` of the wing about the quarter chord of the mean
+aerodynamic chord (its ``cg`` input), rescaled from its strip-wise estimate of that chord to the
+planform's (0.1 % apart on the B738 wing at 4 x 12; :func:`cdadt_oas.mesh.moment_reference`),
+met at the mission's CL by the odd moment polar of the same solves
+(:func:`cdadt_oas.polar.odd_polar`) and combined over the meshes with the drag's weights
+:math:`v_k`, plus the camber moment of the option ``section_cm0``
+(:func:`cdadt.models.section_moment.wing_zero_lift_moment`). Its derivatives come from the
+nested problem's ``compute_totals`` of ``CM`` with respect to the mesh and the reference point,
+asked for only by :meth:`OpenAeroStructLoads.moment_gradients`.
 """
 
 from __future__ import annotations
@@ -29,12 +39,20 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from cdadt.models import AeroCoefficients, AerodynamicLoads, FlightCondition, LoadsError, Planform, TrapezoidalPlanform
+from cdadt.models.section_moment import wing_zero_lift_moment
 from cdadt.models.store import SolvedStore
-from cdadt.models.validation import finite_vector, per_point
+from cdadt.models.validation import finite_float, finite_vector, per_point
 from cdadt_oas.engine import AeroEngine, EngineError
 from cdadt_oas.extrapolation import mesh_levels, refusal
-from cdadt_oas.mesh import SPACINGS, mesh_jacobian, wing_mesh
-from cdadt_oas.polar import MachSpline, even_polar_sensitivity, power_coefficients, powers
+from cdadt_oas.mesh import SPACINGS, mesh_jacobian, moment_reference, reference_jacobian, wing_mesh
+from cdadt_oas.polar import (
+    MachSpline,
+    even_polar_sensitivity,
+    odd_polar,
+    odd_polar_sensitivity,
+    power_coefficients,
+    powers,
+)
 
 __all__ = ["ALPHAS_DEG", "MACH_MAX", "MAX_PANELS", "OASWorkspace", "OpenAeroStructLoads"]
 
@@ -78,6 +96,12 @@ class SolvedPlanform:
     polynomial_gradients : numpy.ndarray or None
         ``[sample, degree, planform]``: the same map applied to ``gradients``: the polar's
         derivative in (area, AR, sweep, taper) in powers of CL².
+    Cm : numpy.ndarray or None
+        ``[sample, angle]``: the pitching moment about the quarter chord of the mean aerodynamic
+        chord.
+    moment_gradients : numpy.ndarray or None
+        ``[sample, angle, planform]``: the moment polar's combination of the samples' derivatives
+        (see :func:`~cdadt_oas.polar.odd_polar_sensitivity`); ``None`` unless solved with moments.
     """
 
     CL: np.ndarray
@@ -85,6 +109,8 @@ class SolvedPlanform:
     gradients: np.ndarray | None
     polynomial: np.ndarray
     polynomial_gradients: np.ndarray | None
+    Cm: np.ndarray | None = None
+    moment_gradients: np.ndarray | None = None
 
 
 class OASWorkspace:
@@ -122,23 +148,32 @@ class OASWorkspace:
             spline = self._splines[samples] = MachSpline(samples)
         return spline
 
-    def solved(self, planform: TrapezoidalPlanform, options: Mapping[str, Any], derivatives: bool) -> SolvedPlanform:
-        """Return (solving if needed) the planform's solutions at every Mach sample of ``options``."""
+    def solved(
+        self, planform: TrapezoidalPlanform, options: Mapping[str, Any], derivatives: bool, moments: bool = False
+    ) -> SolvedPlanform:
+        """Return (solving if needed) the planform's solutions at every Mach sample of ``options``.
+
+        ``moments`` (with ``derivatives``) also differentiates the pitching moment: one adjoint
+        more per angle and Mach sample than the drag's two.
+        """
         chordwise, spanwise = options["chordwise_panels"], options["spanwise_panels"]
         machs = _solved_machs(options)
         key = (planform.key, chordwise, spanwise, options["spacing"], options["compressible"], machs)
+        moments = moments and derivatives
         hit = self._planforms.get(key, derivatives)
-        if hit is not None:
+        if hit is not None and (hit.moment_gradients is not None or not moments):
             return hit
         mesh = wing_mesh(*planform.key, chordwise, spanwise, options["spacing"])
+        reference = moment_reference(*planform.key, spanwise, options["spacing"])
         solver = self.engine.solver(mesh.shape, options["compressible"])
-        solutions = [solver.solve(mesh, mach, ALPHAS_DEG, derivatives) for mach in machs]
+        solutions = [solver.solve(mesh, mach, ALPHAS_DEG, derivatives, reference[:3], moments) for mach in machs]
         self.solves += len(machs) * len(ALPHAS_DEG)
         cl = np.array([solution.CL for solution in solutions])
         cd = np.array([solution.CD for solution in solutions])
+        cm = np.array([solution.CM for solution in solutions]) * reference[3]
         if not np.all(np.diff(np.concatenate([np.zeros((len(machs), 1)), cl], axis=1), axis=1) > 0.0):
             raise LoadsError(f"lift does not rise with incidence on this wing: CL = {cl.tolist()} at {ALPHAS_DEG} deg")
-        gradients = None
+        gradients = moment_gradients = None
         if derivatives:
             jacobian = mesh_jacobian(planform, chordwise, spanwise, options["spacing"])
             gradients = np.empty((len(machs), len(ALPHAS_DEG), len(_PLANFORM_NAMES)))
@@ -147,16 +182,44 @@ class OASWorkspace:
                 combined = solution.dCD_dmesh - node_slope[:, None] * solution.dCL_dmesh
                 gradients[m] = combined @ jacobian
             gradients.setflags(write=False)
+        if moments:
+            moment_gradients = _moment_gradients(planform, options, solutions, jacobian, cl, cm)
         polynomial = np.array([power_coefficients(cl[m], cd[m]) for m in range(len(machs))])
         polynomial_gradients = None
         if gradients is not None:
             polynomial_gradients = np.array([power_coefficients(cl[m], gradients[m]) for m in range(len(machs))])
-        for array in (cl, cd, polynomial, polynomial_gradients):
+        for array in (cl, cd, cm, polynomial, polynomial_gradients):
             if array is not None:
                 array.setflags(write=False)
-        entry = SolvedPlanform(cl, cd, gradients, polynomial, polynomial_gradients)
+        entry = SolvedPlanform(cl, cd, gradients, polynomial, polynomial_gradients, cm, moment_gradients)
         self._planforms.put(key, entry, derivatives)
         return entry
+
+
+def _moment_gradients(
+    planform: TrapezoidalPlanform,
+    options: Mapping[str, Any],
+    solutions: list,
+    jacobian: np.ndarray,
+    cl: np.ndarray,
+    cm: np.ndarray,
+) -> np.ndarray:
+    """Return ``[sample, angle, planform]``: the odd moment polar's combination of dCm and dCL.
+
+    ``Cm_j = ratio CM_j``, so dCm_j is the ratio times CM's mesh and reference-point derivatives
+    chained through their Jacobians, plus CM_j times the ratio's.
+    """
+    ratio = moment_reference(*planform.key, options["spanwise_panels"], options["spacing"])[3]
+    reference = reference_jacobian(planform, options["spanwise_panels"], options["spacing"])
+    chained = np.empty((len(solutions), len(ALPHAS_DEG), len(_PLANFORM_NAMES)))
+    for m, solution in enumerate(solutions):
+        d_coefficient = solution.dCM_dmesh @ jacobian + solution.dCM_dreference @ reference[:3]
+        d_cm = ratio * d_coefficient + (cm[m] / ratio)[:, None] * reference[3][None, :]
+        d_cl = solution.dCL_dmesh @ jacobian
+        _, per_moment, per_lift = odd_polar_sensitivity(cl[m], cm[m], cl[m])
+        chained[m] = per_moment[:, None] * d_cm - per_lift[:, None] * d_cl
+    chained.setflags(write=False)
+    return chained
 
 
 def _solved_machs(options: Mapping[str, Any]) -> tuple[float, ...]:
@@ -198,6 +261,10 @@ class OpenAeroStructLoads(AerodynamicLoads):
         counted twice; it makes the drag move with Mach even when incompressible.
     thickness_to_chord : float
         Streamwise thickness of every panel strip, for the wave drag only. Default 0.12.
+    section_cm0 : float
+        The airfoil's zero-lift moment about its quarter chord, positive nose-up. Default 0: the
+        flat mesh carries none. Added to Cm as the wing's, by
+        :func:`~cdadt.models.section_moment.wing_zero_lift_moment`.
     """
 
     model_name: ClassVar[str] = "openaerostruct"
@@ -205,6 +272,8 @@ class OpenAeroStructLoads(AerodynamicLoads):
     DRAG_DEPENDS_ON: ClassVar[tuple[str, ...]] = ("CL", "CD0", "AR", "sweep", "taper", "mach")
     """Not ``e`` (the lattice computes its own) and not ``area`` (the coefficients are
     scale-invariant); ``mach`` only with Prandtl-Glauert or wave drag, set per configuration."""
+    MOMENT_DEPENDS_ON: ClassVar[tuple[str, ...]] = ("CL", "AR", "sweep", "taper", "mach")
+    """The drag's names but CD0; ``mach`` only with Prandtl-Glauert (wave drag has no moment)."""
     OPTIONS: ClassVar[Mapping[str, Any]] = {
         "chordwise_panels": 4,
         "spanwise_panels": 12,
@@ -214,6 +283,7 @@ class OpenAeroStructLoads(AerodynamicLoads):
         "mach_samples": (0.0, 0.3, 0.5, 0.65, 0.75, 0.82, 0.9),
         "with_wave": False,
         "thickness_to_chord": 0.12,
+        "section_cm0": 0.0,
     }
 
     CHECK_OPTIONS: ClassVar[tuple[Mapping[str, Any], ...]] = (
@@ -237,6 +307,8 @@ class OpenAeroStructLoads(AerodynamicLoads):
         shape = ("CL", "CD0", *_SHAPE_NAMES)
         moves_with_mach = cls.options["compressible"] or cls.options["with_wave"]
         cls.DRAG_DEPENDS_ON = (*shape, "mach") if moves_with_mach else shape
+        moment = ("CL", *_SHAPE_NAMES)
+        cls.MOMENT_DEPENDS_ON = (*moment, "mach") if cls.options["compressible"] else moment
         samples = cls.options["mach_samples"]
         compressible = cls.options["compressible"]
         cls.ENVELOPE = MappingProxyType({"mach": (float(samples[0]), float(samples[-1]))} if compressible else {})
@@ -270,6 +342,7 @@ class OpenAeroStructLoads(AerodynamicLoads):
             raise LoadsError(f"{name}: mach_samples must lie in [0, {MACH_MAX}], got {samples}")
         if not 0.0 < options["thickness_to_chord"] < 0.5:
             raise LoadsError(f"{name}: thickness_to_chord must be in (0, 0.5), got {options['thickness_to_chord']}")
+        finite_float(f"{name}: option section_cm0", options["section_cm0"], LoadsError)
 
     @classmethod
     def new_workspace(cls) -> OASWorkspace:
@@ -311,7 +384,9 @@ class OpenAeroStructLoads(AerodynamicLoads):
 
     # -- evaluation ------------------------------------------------------------------------
 
-    def _solved(self, planform: Planform, derivatives: bool) -> list[tuple[float, SolvedPlanform]]:
+    def _solved(
+        self, planform: Planform, derivatives: bool, moments: bool = False
+    ) -> list[tuple[float, SolvedPlanform]]:
         """Return ``(weight, solutions)`` of every mesh the drag combines (one without extrapolation)."""
         if not isinstance(planform, TrapezoidalPlanform):
             raise LoadsError(f"{self.model_name} builds its mesh from a TrapezoidalPlanform, got {planform!r}")
@@ -326,7 +401,7 @@ class OpenAeroStructLoads(AerodynamicLoads):
                 (
                     weight,
                     self._workspace.solved(
-                        planform, {**options, "chordwise_panels": c, "spanwise_panels": s}, derivatives
+                        planform, {**options, "chordwise_panels": c, "spanwise_panels": s}, derivatives, moments
                     ),
                 )
                 for weight, c, s in levels
@@ -354,15 +429,49 @@ class OpenAeroStructLoads(AerodynamicLoads):
         return per_point("zero_lift_drag", self._zero_lift_drag, len(condition), LoadsError)
 
     def coefficients(self, condition: FlightCondition, planform: Planform) -> AeroCoefficients:
-        """Return CL as asked and CD with CD0 added; OpenAeroStruct's moments are not reported."""
+        """Return CL as asked, CD with CD0 added and Cm about the quarter MAC; no lateral loads."""
         cd0 = self._cd0(condition)
         weights, _ = self._weights(condition)
         cl = condition.CL
-        polynomial = sum(weight * solved.polynomial for weight, solved in self._solved(planform, derivatives=False))
+        levels = self._solved(planform, derivatives=False)
+        polynomial = sum(weight * solved.polynomial for weight, solved in levels)
         induced = np.einsum("pm,md,pd->p", weights, polynomial, powers(cl, polynomial.shape[1])[0])
         if self.options["with_wave"]:
             induced += self._wave(condition, planform, derivatives=False)[0]
-        return AeroCoefficients(CL=cl, CD=cd0 + induced)
+        moment = np.zeros(len(cl))
+        for level, solved in levels:
+            for m in range(len(solved.CL)):
+                moment += level * weights[:, m] * odd_polar(solved.CL[m], solved.Cm[m], cl)[0]
+        camber, _, _ = wing_zero_lift_moment(self.options["section_cm0"], planform.aspect_ratio, planform.sweep)
+        return AeroCoefficients(CL=cl, CD=cd0 + induced, Cm=moment + camber)
+
+    def moment_gradients(self, condition: FlightCondition, planform: Planform) -> dict[str, np.ndarray]:
+        """Return the exact derivatives of Cm: OpenAeroStruct's partials, the Jacobians, the fit and spline."""
+        self._cd0(condition)
+        weights, d_weights = self._weights(condition)
+        cl = condition.CL
+        d_cl = np.zeros(len(cl))
+        d_mach = np.zeros(len(cl))
+        d_planform = np.zeros((len(cl), len(_PLANFORM_NAMES)))
+        # Combined over the meshes with the drag's weights, like the drag: so are its derivatives.
+        for level, solved in self._solved(planform, derivatives=True, moments=True):
+            for m in range(len(solved.CL)):
+                moment, slope = odd_polar(solved.CL[m], solved.Cm[m], cl)
+                basis, _, _ = odd_polar_sensitivity(solved.CL[m], solved.Cm[m], cl)
+                d_cl += level * weights[:, m] * slope
+                d_mach += level * d_weights[:, m] * moment
+                d_planform += level * weights[:, m, None] * (basis @ solved.moment_gradients[m])
+        _, per_ar, per_degree = wing_zero_lift_moment(
+            self.options["section_cm0"], planform.aspect_ratio, planform.sweep
+        )
+        camber = {"AR": per_ar, "sweep": per_degree, "taper": 0.0}
+        gradients = {"CL": d_cl}
+        for column, name in enumerate(_PLANFORM_NAMES):
+            if name in _SHAPE_NAMES:
+                gradients[name] = d_planform[:, column] + camber[name]
+        if "mach" in self.MOMENT_DEPENDS_ON:
+            gradients["mach"] = d_mach
+        return gradients
 
     def _wave(self, condition: FlightCondition, planform: TrapezoidalPlanform, derivatives: bool) -> tuple:
         """OpenAeroStruct's wave drag at every point, and its derivatives (CL, Mach, planform) if asked."""

@@ -17,7 +17,7 @@ import numpy as np
 from cdadt.models import TrapezoidalPlanform
 from cdadt.models.forward import FORWARD, jacobian
 
-__all__ = ["SPACINGS", "mesh_jacobian", "spanwise_stations", "wing_mesh"]
+__all__ = ["SPACINGS", "mesh_jacobian", "moment_reference", "reference_jacobian", "spanwise_stations", "wing_mesh"]
 
 SPACINGS = ("cosine", "uniform")
 """Spanwise spacing of the mesh lines: ``cosine`` clusters them at the root and the tip of the
@@ -62,3 +62,38 @@ def mesh_jacobian(planform: TrapezoidalPlanform, chordwise: int, spanwise: int, 
         return wing_mesh(numbers[0], numbers[1], numbers[2], numbers[3], chordwise, spanwise, spacing, arrays=FORWARD)
 
     return jacobian(mesh_of, np.asarray(planform.key, dtype=np.float64)).reshape(-1, 4)
+
+
+def moment_reference(
+    area: Any, aspect_ratio: Any, sweep: Any, taper: Any, spanwise: int, spacing: str, arrays: Any = np
+) -> Any:
+    r"""Return the moment reference and OpenAeroStruct's chord over the planform's: ``[x, y, z, ratio]``.
+
+    The point is the quarter chord of the mean aerodynamic chord, in the mesh's frame (the root's
+    leading edge at the origin). OpenAeroStruct divides its ``CM`` by its own estimate of the
+    mean aerodynamic chord, :math:`\sum_k \bar c_k^2\, w_k / S` over the mesh's strips (mean
+    chord :math:`\bar c_k`, width :math:`w_k`); ``ratio`` is that over the planform's, which
+    turns its ``CM`` into the planform's Cm. The strips' chords are linear in the stations, so the
+    sum is three constant sums of the stations times powers of the chords. Written against
+    ``arrays`` so that :func:`cdadt.models.forward.jacobian` differentiates it.
+    """
+    g = TrapezoidalPlanform.geometry(area, aspect_ratio, sweep, taper, arrays=arrays)
+    eta = spanwise_stations(spanwise, spacing)
+    widths = np.abs(np.diff(eta))  # of the semi-span
+    middles = 0.5 * (eta[1:] + eta[:-1])
+    sums = [float(np.sum(middles**power * widths)) for power in (0, 1, 2)]
+    change = g["tip_chord"] - g["root_chord"]
+    squares = g["root_chord"] ** 2 * sums[0] + 2.0 * g["root_chord"] * change * sums[1] + change**2 * sums[2]
+    estimate = 2.0 * g["semi_span"] * squares / area
+    zero = 0.0 * g["span"]
+    quarter = g["mac_leading_edge"] + 0.25 * g["mean_aerodynamic_chord"]
+    return arrays.stack([quarter, zero, zero, estimate / g["mean_aerodynamic_chord"]])
+
+
+def reference_jacobian(planform: TrapezoidalPlanform, spanwise: int, spacing: str) -> np.ndarray:
+    """Return d(:func:`moment_reference`)/d(area, AR, sweep, taper), shape ``(4, 4)``, exactly, in forward mode."""
+
+    def reference_of(numbers: Any) -> Any:
+        return moment_reference(numbers[0], numbers[1], numbers[2], numbers[3], spanwise, spacing, arrays=FORWARD)
+
+    return np.asarray(jacobian(reference_of, np.asarray(planform.key, dtype=np.float64)), dtype=float).reshape(4, 4)

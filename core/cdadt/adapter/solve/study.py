@@ -28,6 +28,7 @@ from cdadt.cases import Case, CaseError, ModelChoice, load_case
 from cdadt.cases.origins import Origins
 from cdadt.cases.validation import check_case_units
 from cdadt.models import AerodynamicLoads, LoadsError
+from cdadt.models.contract import moment_support_problem
 from cdadt.plugins import PluginError, compose_installed
 
 __all__ = [
@@ -160,6 +161,10 @@ class Study:
         self.case = load_case() if case is None else case
         self.model = resolve_model(self.case.model, self.case.origins or self.case.source) if model is None else model
         check_units(self.case)
+        if self.case.trim is not None:
+            refused = moment_support_problem(self.model)
+            if refused:
+                raise CaseError(f"{self.case.source}: [trim] flies the mission trimmed, but {refused}")
         self.starts = tuple(default_starts(self.model) if starts is None else starts)
         self.problem: om.Problem | None = None
         self.workspace: object | None = None
@@ -193,6 +198,7 @@ class Study:
                 loads_model=model,
                 workspace=workspace,
                 aircraft=self.case.aircraft_inputs(),
+                trim=self.case.trim,
             ),
             comm=self._comm,
             reports=False,
