@@ -2,7 +2,6 @@
 
 import json
 import os
-import resource
 import subprocess
 import sys
 from importlib import metadata
@@ -191,14 +190,12 @@ def test_a_buildup_holds_its_parts_to_their_roles(name, message):
 
 
 def test_run_refuses_an_increment_at_once_with_the_fix():
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    # "At once" is structural here (no mission is set up, no stage flown); its time is the
+    # process start-up's, which benchmarks/startup.py measures.
     result = run_cdadt("run", "--model", "korn_wave")
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     assert result.returncode == 1 and result.stdout == ""
     assert "korn_wave is an increment" in result.stderr and "use it as `parabolic_polar+korn_wave`" in result.stderr
-    assert "setting up the mission" not in result.stderr  # refused before anything was built
-    assert cpu < 5.0, f"the refusal took {cpu:.1f} s of CPU"
+    assert "setting up the mission" not in result.stderr and "stage 1/" not in result.stderr
 
 
 def test_a_misspelled_model_name_suggests_the_close_ones():

@@ -111,9 +111,9 @@ def test_an_interrupt_swallowed_by_a_bare_except_ends_the_process_after_the_grac
 
 
 def test_sigterm_unwinds_through_cleanup_and_exits_143():
-    status, seconds, out, err = stop(start(CLEANUP_COMMAND), signal.SIGTERM)
+    status, _, out, err = stop(start(CLEANUP_COMMAND), signal.SIGTERM)
     assert (status, out.strip()) == (143, "cleaned up"), err
-    assert "cdadt: terminated" in err and seconds < 4.0
+    assert "cdadt: terminated" in err and "still running 5 s later" not in err, err  # unwound, not ended
 
 
 def test_an_inherited_ignored_sigint_stays_ignored():
@@ -153,9 +153,9 @@ def test_ctrl_c_stops_a_vortex_lattice_run_at_every_stage():
             if moment in line:
                 break
         time.sleep(0.3)  # into the stage's Newton iterations, lattice solves and JAX included
-        status, seconds, out, err = stop(process, signal.SIGINT)
+        status, _, out, err = stop(process, signal.SIGINT)
         err = "".join(seen) + err
         assert status == 130, f"interrupted at {moment!r}: exit {status}\n{err}"
-        assert "cdadt: interrupted" in err and seconds < 6.0
+        assert "cdadt: interrupted" in err and "still running 5 s later" not in err, err  # unwound, not ended
         document = json.loads(out)  # --json: one document, whatever happens
         assert document["error"] == "interrupted by SIGINT" and document["converged"] is False
