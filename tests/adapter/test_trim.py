@@ -10,7 +10,7 @@ import pytest
 
 from cdadt.adapter.mission.aircraft import JetTransportAircraft, aircraft_factory
 from cdadt.adapter.trim import TRIM_INPUTS, TailSettings, TrimmedLoadsComp
-from cdadt.adapter.trim_relations import half_chord_sweep, lift_curve_slope, mean_aerodynamic_chord
+from cdadt.adapter.trim.relations import half_chord_sweep, lift_curve_slope, mean_aerodynamic_chord
 from cdadt.cases import CaseError, load_case, parse_case, read_case_table
 from cdadt.models import TrapezoidalPlanform
 from cdadt_polar import PolarLoads

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from cdadt.adapter import Study
-from cdadt.adapter.trim_report import TRIM_KEYS
+from cdadt.adapter.trim.report import TRIM_KEYS
 from cdadt.cases import PHASES, parse_case, read_case_table
 
 CG = "ac|trim|cg_mac"

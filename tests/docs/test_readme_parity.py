@@ -51,3 +51,16 @@ def readme_command(marker: str) -> str:
 @pytest.mark.parametrize("marker", ["main-command", "test-command"])
 def test_the_getting_started_page_shows_the_readmes_commands(marker):
     assert readme_command(marker) in (ROOT / "docs" / "getting-started.rst").read_text()
+
+
+def test_the_readmes_layout_names_every_package_of_the_core():
+    text = (ROOT / "README.md").read_text()
+    layout = text[text.index("## How it fits together") :]
+    core = ROOT / "core" / "cdadt"
+    packages = [path for path in core.rglob("__init__.py") if "_" not in path.parent.name[:1]]
+    missing = [
+        str(path.parent.relative_to(core))
+        for path in packages
+        if path.parent != core and f"{path.parent.name}/" not in layout
+    ]
+    assert not missing, f"README's layout does not show {missing}"

@@ -16,7 +16,7 @@ import numpy as np
 import openmdao.api as om
 
 from cdadt.adapter.solve.diagnosis import Diagnosis
-from cdadt.adapter.trim_report import tail_lift_profile, trim_summary
+from cdadt.adapter.trim.report import tail_lift_profile, trim_summary
 from cdadt.cases import PHASES
 from cdadt.models import AerodynamicLoads
 from cdadt.models.envelope import outside_envelope
@@ -76,7 +76,7 @@ class StudyResult:
         a study's run (an optimum).
     trim : Mapping[str, object] or None
         A trimmed mission's stability and trim numbers
-        (:func:`~cdadt.adapter.trim_report.trim_summary`); ``None`` when flown untrimmed.
+        (:func:`~cdadt.adapter.trim.report.trim_summary`); ``None`` when flown untrimmed.
     """
 
     model: str

@@ -33,7 +33,7 @@ class TailSettings:
         (Raymer's typical value for a tail behind the wing).
     downwash_gradient : float or None
         :math:`d\varepsilon/d\alpha` at the tail; ``None`` (default) computes it from the wing
-        (:func:`~cdadt.adapter.trim_relations.downwash_gradient`).
+        (:func:`~cdadt.adapter.trim.relations.downwash_gradient`).
     """
 
     aspect_ratio: float = 6.16

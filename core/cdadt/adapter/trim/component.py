@@ -22,7 +22,7 @@ model's at the wing's lift plus the tail's induced drag, both on :math:`S`:
 The partials are analytic: the model's drag and moment gradients, and the implicit function
 theorem for :math:`C_{L,w}` (:math:`dC_{L,w}/dx = -(\partial R/\partial x)/(\partial R/\partial
 C_{L,w})`), declared for exactly the inputs they involve. The static margin
-(:mod:`cdadt.adapter.trim_relations`) carries partials when the model offers the derivatives of
+(:mod:`cdadt.adapter.trim.relations`) carries partials when the model offers the derivatives of
 its moment slope (``moment_slope_gradients``: the wing's aerodynamic centre moves with the
 planform, the Mach number and the wing's lift); the tail's term is differentiated here. Without
 them, and always for the neutral point, the outputs are for reporting only.
@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 import openmdao.api as om
 
-from cdadt.adapter.trim_relations import (
+from cdadt.adapter.trim.relations import (
     downwash_gradient,
     half_chord_sweep,
     lift_curve_slope,
@@ -44,7 +44,7 @@ from cdadt.adapter.trim_relations import (
     neutral_point,
     tail_contribution,
 )
-from cdadt.adapter.trim_tail import TailSettings, tail_settings
+from cdadt.adapter.trim.tail import TailSettings, tail_settings
 from cdadt.cases.trim import CG_INPUT
 from cdadt.models import AerodynamicLoads, FlightCondition, LoadsError, TrapezoidalPlanform
 from cdadt.models.contract import contract_problems, moment_slope_problem, moment_support_problem
