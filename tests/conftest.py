@@ -1,10 +1,23 @@
 """Fixtures shared across the test suite."""
 
+import signal
 import textwrap
 from pathlib import Path
 from typing import NamedTuple
 
 import pytest
+
+
+def pytest_configure(config):
+    """Let the commands the tests start take SIGINT as a terminal's Ctrl-C delivers it.
+
+    A suite started in the background of a non-interactive shell (``.ci/run &``, a CI script)
+    inherits SIGINT ignored, and so would every ``cdadt`` it starts: cdadt keeps an inherited
+    ignored SIGINT ignored, as a shell's background job expects, and the tests that interrupt a
+    command would see it run to the end. A handler set here is reset to the default in children.
+    """
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @pytest.fixture
