@@ -10,7 +10,7 @@ from __future__ import annotations
 import types
 from collections import deque
 from collections.abc import Mapping
-from typing import NoReturn
+from typing import Any, NoReturn
 
 import numpy as np
 
@@ -25,6 +25,7 @@ __all__ = [
     "coefficients_of",
     "coefficients_problem",
     "fail",
+    "gradient_values_problem",
     "gradients_of",
     "gradients_problem",
     "identity_keyed_store",
@@ -140,15 +141,20 @@ def gradients_problem(result: object, model: type[AerodynamicLoads], condition: 
     unknown = sorted(str(name) for name in result if name not in allowed)
     if unknown:
         return f"drag_gradients() returns unknown names {unknown}; allowed are {allowed}"
+    return gradient_values_problem("drag_gradients", result, condition)
+
+
+def gradient_values_problem(method: str, result: Mapping[str, Any], condition: FlightCondition) -> str | None:
+    """Say what is wrong with the values ``method`` returned: not numbers, not one per point, not finite."""
     for name, value in result.items():
         try:
             array = np.asarray(value, dtype=float)
         except (TypeError, ValueError):
-            return f"drag_gradients()[{name!r}] is not numeric: {value!r}"
+            return f"{method}()[{name!r}] is not numeric: {value!r}"
         if array.shape != condition.CL.shape:
-            return f"drag_gradients()[{name!r}] has shape {array.shape}; CL has {condition.CL.shape}"
+            return f"{method}()[{name!r}] has shape {array.shape}; CL has {condition.CL.shape}"
         if not np.all(np.isfinite(array)):
-            return f"drag_gradients()[{name!r}] is not finite: {array!r}"
+            return f"{method}()[{name!r}] is not finite: {array!r}"
     return None
 
 

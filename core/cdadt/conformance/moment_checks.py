@@ -27,7 +27,7 @@ from cdadt.conformance.differences import (
     reference_magnitude,
     with_input,
 )
-from cdadt.conformance.evaluation import build, build_wing, coefficients_of, fail
+from cdadt.conformance.evaluation import build, build_wing, coefficients_of, fail, gradient_values_problem
 from cdadt.conformance.outcomes import CheckSkipped, Measurement
 from cdadt.conformance.panel import CHECKED_NAMES, NAME_SCALES, PanelWing, envelope_wings, panel_wings
 from cdadt.models import AerodynamicLoads, FlightCondition, Planform, contract
@@ -76,16 +76,7 @@ def moment_gradients_problem(result: object, model: type[AerodynamicLoads], cond
     extra = sorted(str(name) for name in result if name not in declared)
     if extra:
         return f"moment_gradients() returns {extra}, which MOMENT_DEPENDS_ON does not declare"
-    for name, value in result.items():
-        try:
-            array = np.asarray(value, dtype=float)
-        except (TypeError, ValueError):
-            return f"moment_gradients()[{name!r}] is not numeric: {value!r}"
-        if array.shape != condition.CL.shape:
-            return f"moment_gradients()[{name!r}] has shape {array.shape}; CL has {condition.CL.shape}"
-        if not np.all(np.isfinite(array)):
-            return f"moment_gradients()[{name!r}] is not finite: {array!r}"
-    return None
+    return gradient_values_problem("moment_gradients", result, condition)
 
 
 def _moment_gradients_of(
