@@ -101,7 +101,8 @@ def test_check_parabolic_polar_json_passes_with_the_documented_shape():
     assert all(check["evaluations"] > 0 for check in model["checks"] if check["check"] == "gradient_accuracy")
     # Progress on stderr, per check and per model; nothing but the JSON document on stdout.
     assert "  parabolic_polar: gradient_accuracy passed" in completed.stderr
-    assert "[1/2] parabolic_polar: passed" in completed.stderr
+    # The two configurations run at once: either may finish first.
+    assert re.search(r"^\[[12]/2\] parabolic_polar: passed", completed.stderr, re.M), completed.stderr
 
 
 def test_crashing_models_are_reported_and_the_others_still_run(make_distribution):

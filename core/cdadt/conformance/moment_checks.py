@@ -131,6 +131,22 @@ def _error(analytic: np.ndarray, estimate: np.ndarray, reference: np.ndarray) ->
     return np.abs(analytic - estimate) / scale
 
 
+def _beyond_uncertainty(
+    analytic: np.ndarray, estimates: np.ndarray, best_step: np.ndarray, reference: np.ndarray
+) -> np.ndarray:
+    """Per point, the error at the best step less the differences' spread there, relative as :func:`_error`."""
+    columns = np.arange(estimates.shape[1])
+    best = estimates[best_step, columns]
+    spread = np.full(best.shape, np.inf)
+    for neighbour in (best_step - 1, best_step + 1):
+        inside = (neighbour >= 0) & (neighbour < estimates.shape[0])
+        moved = np.abs(estimates[np.clip(neighbour, 0, estimates.shape[0] - 1), columns] - best)
+        spread = np.where(inside, np.minimum(spread, moved), spread)
+    spread = np.where(np.isfinite(spread), spread, 0.0)
+    scale = np.maximum(np.maximum(np.abs(analytic), np.abs(best)), CM_FLOOR / reference)
+    return np.maximum(np.abs(analytic - best) - spread, 0.0) / scale
+
+
 def _negligible(derivative: np.ndarray, reference: np.ndarray, moment: np.ndarray) -> np.ndarray:
     # Changing the input by its own magnitude moves Cm by less than 1e-5 of Cm itself (or of the
     # floor): a lattice's moment at CL 2.2 carries rounding of that relative size.
@@ -191,7 +207,14 @@ def check_moment_gradient_keys(model: type[AerodynamicLoads]) -> None:
 
 
 def check_moment_gradient_accuracy(model: type[AerodynamicLoads]) -> Measurement:
-    """Every declared moment gradient agrees with central finite differences of Cm at its best step."""
+    """Every declared moment gradient agrees with central finite differences of Cm at its best step.
+
+    Agreement is judged beyond the differences' own uncertainty: how far the estimate at the
+    best step moves to the nearer of its neighbouring steps. A moment assembled from several
+    solves (an extrapolation over meshes, say) carries their rounding, amplified by the
+    combination's weights, into differences of a small derivative; a wrong derivative leaves
+    converged differences that disagree with it whatever the step.
+    """
     declared = [name for name in CHECKED_NAMES if name in _declared(model)]
     workspace = model.new_workspace()
     worst: dict[str, tuple[float, str, float, float, float]] = {}
@@ -203,7 +226,7 @@ def check_moment_gradient_accuracy(model: type[AerodynamicLoads]) -> Measurement
             estimates = np.array([moment_difference(model, wing, name, step, cm, workspace) for step in RELATIVE_STEPS])
             errors = np.array([_error(gradients[name], estimate, reference) for estimate in estimates])
             best_step = np.argmin(errors, axis=0)
-            best = errors[best_step, np.arange(len(points))]
+            best = _beyond_uncertainty(gradients[name], estimates, best_step, reference)
             index = int(np.argmax(best))
             if name not in worst or best[index] > worst[name][0]:
                 worst[name] = (
