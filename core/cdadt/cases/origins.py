@@ -42,6 +42,7 @@ def line_of(text: str, key: Sequence[str]) -> int | None:
 
     Examples
     --------
+    >>> from cdadt.cases.origins import line_of
     >>> lines = ['title = "x"', "[mission]", "num_nodes = 4", "[overrides]", '"ac|geom|wing|AR" = 9.5']
     >>> text = chr(10).join(lines)
     >>> line_of(text, ["mission", "num_nodes"]), line_of(text, ["overrides", "ac|geom|wing|AR"])
@@ -78,6 +79,7 @@ class Origins:
 
     Examples
     --------
+    >>> from cdadt.cases.origins import Origins
     >>> origins = Origins.of("case.toml", model="vortex_latice", settings=["mission.range_nmi=2500"])
     >>> origins.where("model.name"), origins.where("mission.range_nmi")
     ('--model vortex_latice', "--set 'mission.range_nmi=2500'")

@@ -40,6 +40,7 @@ def wing_zero_lift_moment(section_cm0: float, aspect_ratio: float, sweep_deg: fl
 
     Examples
     --------
+    >>> from cdadt.models.section_moment import wing_zero_lift_moment
     >>> value, per_ar, per_degree = wing_zero_lift_moment(-0.05, 9.45, 25.0)
     >>> round(value, 6), round(per_ar, 8), round(per_degree, 8)
     (-0.03446, -0.00058688, 0.00051577)
