@@ -124,8 +124,8 @@ class Origins:
         keys = [leading.group(1)] if leading else []
         keys += [quoted.group(1) for quoted in _QUOTED_KEY.finditer(message)]
         if keys:
-            # "model: ... no option 'spanwise_panels'": the key under the leading one that is quoted,
-            # more specific than the leading one.
+            # "model: ... spanwise_panels must be >= 1": a key under the leading one that the message
+            # names is more specific than the leading one, so it is tried first.
             keys[:0] = [
                 ".".join(path)
                 for path, _ in self.given
