@@ -216,7 +216,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     def done(name: str, written: list[Path], seconds: float) -> None:
         context.written.extend(written)
         context.timings[name] = seconds
-        print(f"generate: {name} done in {seconds:.1f} s", file=sys.stderr, flush=True)
+        finished = f"section {order[name]}/{len(chosen)}: {name} done in {seconds:.1f} s"
+        print(f"generate: {finished}", file=sys.stderr, flush=True)
 
     if args.jobs == 1:
         for name in chosen:
@@ -232,8 +233,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         ) as pool:
             futures = {}
             # The longest first, so that the last to finish is a short one.
+            print(f"generate: {len(chosen)} sections, {args.jobs} at a time", file=sys.stderr, flush=True)
             for name in sorted(chosen, key=_expected_rank):
-                print(f"generate: section {order[name]}/{len(chosen)}: {name} ...", file=sys.stderr, flush=True)
                 futures[pool.submit(run_section, name, args.output, args.quick)] = name
             for future in as_completed(futures):
                 done(futures[future], *future.result())
