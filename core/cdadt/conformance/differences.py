@@ -86,12 +86,20 @@ def with_input(wing: PanelWing, name: str, value: np.ndarray | float) -> PanelWi
 
 
 def drag_coefficient_with(
-    model: type[AerodynamicLoads], wing: PanelWing, name: str, value: np.ndarray, workspace: object
+    model: type[AerodynamicLoads],
+    wing: PanelWing,
+    name: str,
+    value: np.ndarray,
+    workspace: object,
+    coefficient: str = "CD",
 ) -> np.ndarray:
-    """Return CD at every point of ``wing`` with input ``name`` set to ``value``; the model is rebuilt."""
+    """Return ``coefficient`` (CD by default) at every point of ``wing`` with input ``name`` set to ``value``.
+
+    The model is rebuilt on the changed wing.
+    """
     changed = with_input(wing, name, value)
     built = build_wing(model, changed, workspace)
-    return np.array(coefficients_of(built, changed.condition, changed.planform).CD, dtype=float)
+    return np.array(getattr(coefficients_of(built, changed.condition, changed.planform), coefficient), dtype=float)
 
 
 def finite_difference(
@@ -101,8 +109,9 @@ def finite_difference(
     relative_step: float,
     base_cd: np.ndarray,
     workspace: object = None,
+    coefficient: str = "CD",
 ) -> np.ndarray:
-    """Return dCD/d``name`` at every point of ``wing`` by a second-order finite difference.
+    """Return dCD/d``name`` (or d``coefficient``) at every point of ``wing`` by a second-order finite difference.
 
     Central where the step stays inside the input's domain (:func:`domain`); the one-sided
     second-order formula ``(-3 f0 + 4 f1 - f2) / 2h``, stepping inward, where it would not (Mach
@@ -119,8 +128,8 @@ def finite_difference(
     # Central: x -/+ h. Forward (at a lower bound): x + h, x + 2h. Backward (at an upper one): x - h, x - 2h.
     near = np.where(central, x - step, np.where(forward, x + step, x - step))
     far = np.where(central, x + step, np.where(forward, x + 2.0 * step, x - 2.0 * step))
-    f_near = drag_coefficient_with(model, wing, name, near, workspace)
-    f_far = drag_coefficient_with(model, wing, name, far, workspace)
+    f_near = drag_coefficient_with(model, wing, name, near, workspace, coefficient)
+    f_far = drag_coefficient_with(model, wing, name, far, workspace, coefficient)
     # Divide by the steps actually represented in floating point, not the ones intended.
     centred = (f_far - f_near) / (far - near)
     one_sided = (-3.0 * base_cd + 4.0 * f_near - f_far) / (far - x)

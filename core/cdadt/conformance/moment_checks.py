@@ -22,10 +22,9 @@ from cdadt.conformance.differences import (
     EFFECT_STEP,
     GRADIENT_RTOL,
     RELATIVE_STEPS,
-    domain,
+    finite_difference,
     input_value,
     reference_magnitude,
-    with_input,
 )
 from cdadt.conformance.evaluation import build, build_wing, coefficients_of, fail, gradient_values_problem
 from cdadt.conformance.outcomes import CheckSkipped, Measurement
@@ -90,13 +89,6 @@ def _moment_gradients_of(
     return {name: np.asarray(value, dtype=float) for name, value in result.items()}
 
 
-def _moment_with(model: type[AerodynamicLoads], wing: PanelWing, name: str, value: np.ndarray, workspace: object):
-    """Return Cm at every point of ``wing`` with input ``name`` set to ``value``; the model is rebuilt."""
-    changed = with_input(wing, name, value)
-    built = build_wing(model, changed, workspace)
-    return np.array(coefficients_of(built, changed.condition, changed.planform).Cm, dtype=float)
-
-
 def moment_difference(
     model: type[AerodynamicLoads],
     wing: PanelWing,
@@ -107,23 +99,9 @@ def moment_difference(
 ) -> np.ndarray:
     """Return dCm/d``name`` at every point of ``wing`` by a second-order finite difference.
 
-    The scheme of :func:`~cdadt.conformance.differences.finite_difference`, applied to Cm:
-    central, or one-sided of second order, stepping inward, where a step would leave the input's
-    domain (:func:`~cdadt.conformance.differences.domain`).
+    The scheme of :func:`~cdadt.conformance.differences.finite_difference`, applied to Cm.
     """
-    x = input_value(name, wing)
-    step = relative_step * np.maximum(np.abs(x), NAME_SCALES[name])
-    low_bound, high_bound = domain(model, name)
-    forward = x - step <= low_bound
-    backward = ~forward & (x + step >= high_bound)
-    central = ~forward & ~backward
-    near = np.where(central, x - step, np.where(forward, x + step, x - step))
-    far = np.where(central, x + step, np.where(forward, x + 2.0 * step, x - 2.0 * step))
-    f_near = _moment_with(model, wing, name, near, workspace)
-    f_far = _moment_with(model, wing, name, far, workspace)
-    centred = (f_far - f_near) / (far - near)
-    one_sided = (-3.0 * base_cm + 4.0 * f_near - f_far) / (far - x)
-    return np.where(central, centred, one_sided)
+    return finite_difference(model, wing, name, relative_step, base_cm, workspace, coefficient="Cm")
 
 
 def _error(analytic: np.ndarray, estimate: np.ndarray, reference: np.ndarray) -> np.ndarray:
