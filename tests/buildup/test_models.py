@@ -152,5 +152,5 @@ def test_korn_wave_equals_openaerostruct_on_the_same_wing():
     theirs = oas_wave_drag(B738, cl, mach, 0.12)
     assert np.count_nonzero(ours) >= 5 and ours[2] == 0.0  # the grid straddles M_crit
     np.testing.assert_allclose(ours, theirs, rtol=1e-12, atol=1e-18)
-    # OpenAeroStruct doubles CDw on a half-span (symmetric) mesh: its issue #325.
+    # OpenAeroStruct doubles CDw on a half-span (symmetric) mesh, a known defect of its WaveDrag.
     np.testing.assert_allclose(oas_wave_drag(B738, cl, mach, 0.12, symmetry=True), 2.0 * theirs, rtol=1e-12)
