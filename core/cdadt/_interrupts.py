@@ -16,7 +16,8 @@ processes and temporary files left behind.
 - the signal's arrival is seen at once by a watcher thread (``signal.set_wakeup_fd``), even while
   the main thread is in native code; if the process still lives ``grace`` seconds later (native
   code that does not return, a hanging cleanup, an exception swallowed by a bare ``except``), the
-  watcher ends it with ``os._exit(128 + signum)``, which runs no native destructors.
+  watcher ends it with ``os._exit(128 + signum)``, which runs no native destructors, after
+  :attr:`StopState.last_words` (a command's one ``--json`` document, which must still be printed).
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ import os
 import signal
 import sys
 import threading
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from types import CodeType, FrameType
 from typing import Any
 
@@ -56,12 +57,22 @@ def exit_status(signum: int) -> int:
 
 
 class StopState:
-    """What :func:`stop_on_signals` yields: which stop signal arrived first, if any."""
+    """What :func:`stop_on_signals` yields: which stop signal arrived first, if any.
+
+    Attributes
+    ----------
+    received : int or None
+        The first stop signal's number.
+    last_words : callable or None
+        Called with that number from the watcher's thread just before the process is ended
+        ``grace`` seconds after the signal; it must be quick and safe to run beside the main thread.
+    """
 
     def __init__(self, grace: float, label: str) -> None:
         self.grace = grace
         self.label = label
         self.received: int | None = None
+        self.last_words: Callable[[int], None] | None = None
         self._lock = threading.Lock()
         self._hook_code: CodeType | None = None
 
@@ -84,6 +95,11 @@ class StopState:
         assert self.received is not None
         name = signal.Signals(self.received).name
         os.write(2, f"{self.label}: {name}: still running {self.grace:g} s later, stopped\n".encode())
+        if self.last_words is not None:
+            try:
+                self.last_words(self.received)
+            except BaseException as exc:  # the process ends either way; say why its last words are missing
+                os.write(2, f"{self.label}: {type(exc).__name__}: {exc}\n".encode())
         os._exit(exit_status(self.received))
 
     def _deliver_later(self, signum: int) -> None:

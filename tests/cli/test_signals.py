@@ -73,8 +73,11 @@ def stopped(argv: list[str], moment: str | None, signum: int, cwd: Path, settle:
     return process.returncode, out, "".join(seen)
 
 
-def one_document(out: str) -> dict:
-    document = json.loads(out)  # the whole of stdout
+def one_document(out: str, err: str = "") -> dict:
+    try:
+        document = json.loads(out)  # the whole of stdout
+    except json.JSONDecodeError:
+        pytest.fail(f"stdout is not one JSON document: {out!r}\nstderr:\n{err}")
     assert isinstance(document, dict) and out.count("\n") == 1, out
     return document
 
@@ -94,7 +97,7 @@ def test_a_stopped_command_exits_with_the_signal_and_one_document(tmp_path, argv
     status, out, err = stopped(argv, moment, signum, tmp_path, settle=1.0 if moment else 8.0)
     assert status == 128 + signum, err
     stopped_by = "interrupted by SIGINT" if signum == signal.SIGINT else "terminated by SIGTERM"
-    assert one_document(out)["error"] == stopped_by
+    assert one_document(out, err)["error"] == stopped_by
 
 
 def hydra_files() -> set[str]:

@@ -55,6 +55,11 @@ cli.run_command.run = work
 sys.exit(cli.main(["run"]))
 """
 
+# The same under --json, where stdout is the document's: "ready" is written past the redirection.
+STUBBORN_JSON_COMMAND = STUBBORN_COMMAND.replace(
+    'print("ready", flush=True)', 'sys.__stdout__.write("ready\\n"); sys.__stdout__.flush()'
+).replace('cli.main(["run"])', 'cli.main(["run", "--json"])')
+
 # A command with cleanup to do: SIGTERM must unwind through ``finally`` like SIGINT does.
 CLEANUP_COMMAND = """
 import sys, time
@@ -108,6 +113,13 @@ def test_an_interrupt_swallowed_by_a_bare_except_ends_the_process_after_the_grac
     assert status == 130, err
     assert 4.0 < seconds < 15.0
     assert "SIGINT: still running 5 s later, stopped" in err
+
+
+def test_a_json_command_ended_after_the_grace_period_still_prints_its_one_document():
+    status, _, out, err = stop(start(STUBBORN_JSON_COMMAND), signal.SIGTERM)
+    assert status == 143, err
+    assert "SIGTERM: still running 5 s later, stopped" in err
+    assert out.count("\n") == 1 and json.loads(out)["error"] == "terminated by SIGTERM", (out, err)
 
 
 def test_sigterm_unwinds_through_cleanup_and_exits_143():

@@ -106,6 +106,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     # SIGINT and SIGTERM end every command with 130 or 143 once its cleanup has run, even when a
     # library swallows the KeyboardInterrupt (see cdadt._interrupts).
     with stop_on_signals() as stop:
+        # Ended after the grace period (native code that does not return): the document still goes out.
+        stop.last_words = lambda signum: _refusal_document(args, output, _stopped_by(signum))
         try:
             # Under --json only the document may reach stdout: everything else printed goes to stderr.
             with contextlib.redirect_stdout(sys.stderr) if output.as_json else contextlib.nullcontext():
@@ -117,10 +119,15 @@ def main(argv: Sequence[str] | None = None) -> int:
                 _refusal_document(args, output, error or "the command gave no result")
                 return status
             signum = stop.received  # the run went on: something swallowed the interrupt
-        stopped = "interrupted" if signum == signal.SIGINT else "terminated"
-        print(f"cdadt: {stopped}", file=sys.stderr)
-        _refusal_document(args, output, f"{stopped} by {signal.Signals(signum).name}")
+        print(f"cdadt: {_stopped_by(signum).split()[0]}", file=sys.stderr)
+        _refusal_document(args, output, _stopped_by(signum))
         return exit_status(signum)
+
+
+def _stopped_by(signum: int) -> str:
+    """Return what stopped the command: ``interrupted by SIGINT`` or ``terminated by SIGTERM``."""
+    stopped = "interrupted" if signum == signal.SIGINT else "terminated"
+    return f"{stopped} by {signal.Signals(signum).name}"
 
 
 def _dispatch(args: argparse.Namespace) -> tuple[int, str | None]:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import threading
 from collections.abc import Callable
 from typing import Any, TextIO
 
@@ -41,19 +42,31 @@ class Output:
         self.as_json = as_json
         self.silent = False
         self.printed = False
+        # The main thread and a stopped process's last words (another thread) may both print.
+        self._lock = threading.Lock()
 
     def document(self, document: Any, *, indent: int | None = None) -> None:
-        """Print ``document`` as JSON (non-finite numbers as ``null``), unless one was printed already."""
-        if self.printed or self.silent:
+        """Print ``document`` as JSON (non-finite numbers as ``null``), unless one was printed already.
+
+        Safe to call from two threads: one document is printed. A call that finds another thread
+        printing for more than a second (a reader that stopped reading) gives up.
+        """
+        if not self._lock.acquire(timeout=1.0):
             return
-        self.printed = True
-        text = json.dumps(json_safe(document), indent=indent, allow_nan=False)
         try:
-            print(text, file=self.stream, flush=True)
-        except BrokenPipeError:
-            raise
-        except OSError as exc:  # a full device: say that it was standard output that failed
-            raise StdoutError(exc.errno, f"the result cannot be written to standard output: {exc.strerror}") from None
+            if self.printed or self.silent:
+                return
+            self.printed = True
+            text = json.dumps(json_safe(document), indent=indent, allow_nan=False)
+            try:
+                print(text, file=self.stream, flush=True)
+            except BrokenPipeError:
+                raise
+            except OSError as exc:  # a full device: say that it was standard output that failed
+                message = f"the result cannot be written to standard output: {exc.strerror}"
+                raise StdoutError(exc.errno, message) from None
+        finally:
+            self._lock.release()
 
 
 class StdoutError(OSError):
