@@ -99,7 +99,10 @@ OPTIMIZE_CONSTRAINTS = {
     "total_fuel": "Fuel including reserves and loiter (when not the objective).",
     "mtow": "Maximum takeoff weight (when not the objective).",
     "oew": "Operating empty weight (when not the objective).",
-    "static_margin": "A trimmed case's static margin (mean aerodynamic chords) at every node of every flight phase.",
+    "static_margin": (
+        "A trimmed case's static margin (mean aerodynamic chords) at every node of every flight phase, "
+        "at the aft CG of a range."
+    ),
     "tail_CL": "A trimmed case's tail lift coefficient (on the tail's own area) at every node: its authority.",
 }
 

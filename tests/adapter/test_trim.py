@@ -30,6 +30,7 @@ POINTS = {
     "ac|geom|hstab|S_ref": 32.78,
     "ac|geom|hstab|c4_to_wing_c4": 17.9,
     "ac|trim|cg_mac": 0.2,
+    "ac|trim|cg_travel_mac": 0.12,  # the static margin is the aft CG's, 0.32
 }
 
 
@@ -103,7 +104,7 @@ def test_the_trim_balances_lift_and_the_moment_about_the_cg():
     assert np.all(trimmed > untrimmed)
 
 
-def test_the_static_margin_is_the_neutral_point_less_the_cg():
+def test_the_static_margin_is_the_neutral_point_less_the_aft_cg():
     problem = _problem(CAMBERED_POLAR, TailSettings(downwash_gradient=0.4))
     mach = np.array(POINTS["fltcond|M"])
     wing_slope = lift_curve_slope(9.45, half_chord_sweep(25.0, 9.45, 0.159), mach)
@@ -112,7 +113,7 @@ def test_the_static_margin_is_the_neutral_point_less_the_cg():
     volume = 32.78 * 17.9 / (124.6 * chord)
     expected = 0.3 + 0.9 * volume * tail_slope / wing_slope * (1.0 - 0.4)
     np.testing.assert_allclose(problem.get_val("neutral_point"), expected, rtol=1e-12)
-    np.testing.assert_allclose(problem.get_val("static_margin"), expected - 0.2, rtol=1e-12)
+    np.testing.assert_allclose(problem.get_val("static_margin"), expected - 0.32, rtol=1e-12)
     assert np.all(np.diff(wing_slope) > 0.0) and np.all((4.0 < wing_slope) & (wing_slope < 7.0))  # per radian
 
 
@@ -148,6 +149,10 @@ def test_a_trim_case_with_a_model_without_moments_is_refused_by_name_before_anyt
         ({"cg": "aft"}, "trim.cg must be a finite number"),
         ({"cg": 0.3, "downwash_gradient": 1.0}, r"trim.downwash_gradient must lie in \[0, 1\)"),
         ({"cg": 0.3, "tail_efficiency": 0.0}, r"trim.tail_efficiency must lie in \(0, 1.2\]"),
+        ({"cg": [0.3, 0.2]}, r"trim.cg's range must be \[forward, aft\], forward first, got \[0.3, 0.2\]"),
+        ({"cg": [0.1, 0.2, 0.3]}, r"trim.cg must be one CG or its \[forward, aft\] range, got a list of 3"),
+        ({"cg": [0.1, "aft"]}, "trim.cg must be a finite number, got 'aft'"),
+        ({"cg": [0.1, 2.0]}, r"trim.cg must lie in \(-1, 2\), got 2.0"),
     ],
 )
 def test_a_bad_trim_section_is_named(section, message):
@@ -155,6 +160,15 @@ def test_a_bad_trim_section_is_named(section, message):
     table["trim"] = section
     with pytest.raises(CaseError, match=message):
         parse_case(table, "trimmed.toml")
+
+
+def test_a_cg_range_is_flown_at_the_forward_cg_with_its_travel_to_the_aft_one():
+    table = read_case_table()
+    table["trim"] = {"cg": [0.12, 0.32]}
+    trim = parse_case(table, "trimmed.toml").trim
+    assert (trim.cg, trim.cg_aft, trim.cg_travel) == (0.12, 0.32, pytest.approx(0.20, abs=1e-15))
+    table["trim"] = {"cg": 0.3}
+    assert parse_case(table, "trimmed.toml").trim.cg_travel == 0.0
 
 
 def test_an_untrimmed_case_builds_the_aircraft_exactly_as_before():

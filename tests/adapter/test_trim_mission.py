@@ -64,6 +64,27 @@ def test_the_trim_block_reports_the_stability_and_the_trim_drag(flown):
 
 
 @pytest.mark.slow
+def test_a_cg_range_is_flown_at_the_forward_cg_and_its_static_margin_is_the_aft_cgs(flown):
+    from cdadt.cli.run_command import _summary
+
+    _, at_aft, _ = flown  # the CG at 0.30
+    ranged = Study(_case({"cg": [0.22, 0.30]})).run()
+    forward = Study(_case({"cg": 0.22})).run()
+    assert ranged.converged and forward.converged
+    assert (ranged.block_fuel_kg, ranged.tofl_m) == (forward.block_fuel_kg, forward.tofl_m)
+    assert ranged.trim["tail_CL"] == forward.trim["tail_CL"]
+    assert ranged.trim["cg_mac"] == 0.22 and ranged.trim["cg_range_mac"] == [0.22, 0.30]
+    assert ranged.trim["static_margin"] == pytest.approx(forward.trim["static_margin"] - 0.08, abs=1e-12)
+    # the polar's aerodynamic centre does not move with the lift: the aft CG's margin, however flown
+    assert ranged.trim["static_margin"] == pytest.approx(at_aft.trim["static_margin"], abs=1e-12)
+    # forward, the camber's and the wing's nose-down moments need more download: more trim drag
+    assert forward.trim["trim_drag_counts"] > at_aft.trim["trim_drag_counts"]
+    table = _summary(ranged)
+    assert "static margin (minimum) (at the aft CG)" in table and "0.220 to 0.300 MAC (flown at the forward)" in table
+    assert at_aft.trim["cg_range_mac"] == [0.30, 0.30] and "at the aft CG" not in _summary(at_aft)
+
+
+@pytest.mark.slow
 def test_the_summary_table_and_the_plot_show_the_trim(flown, tmp_path):
     from cdadt.adapter.plots.profile import plot_profile
     from cdadt.cli.run_command import _summary

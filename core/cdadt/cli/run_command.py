@@ -188,11 +188,14 @@ def _trim_rows(trim: Any) -> tuple[tuple[str, str], ...]:
     if trim["static_margin"] is None:
         return (("trimmed", "yes"),)
     low, high = trim["tail_CL"]
+    forward, aft = trim["cg_range_mac"]
+    at_aft = " (at the aft CG)" if aft != forward else ""
+    cg = f"{forward:.3f} MAC" if aft == forward else f"{forward:.3f} to {aft:.3f} MAC (flown at the forward)"
     return (
         ("trimmed", "yes"),
-        ("static margin (minimum)", f"{trim['static_margin']:.3f} MAC"),
+        (f"static margin (minimum){at_aft}", f"{trim['static_margin']:.3f} MAC"),
         ("neutral point", f"{trim['neutral_point_mac']:.3f} MAC"),
-        ("CG", f"{trim['cg_mac']:.3f} MAC"),
+        ("CG", cg),
         ("tail CL", f"{low:.3f} to {high:.3f}"),
         ("trim drag (mid-cruise)", f"{trim['trim_drag_counts']:.1f} counts"),
     )

@@ -95,7 +95,8 @@ class SizingMissionAnalysis(om.Group):
         of the shipped case.
     trim : TrimSettings or None
         A case's ``[trim]`` section: every phase is flown trimmed (:mod:`cdadt.adapter.trim`),
-        with the CG as the input ``ac|trim|cg_mac``. Default ``None``: untrimmed.
+        with the CG as the input ``ac|trim|cg_mac`` (the forward one of a range) and its travel
+        as ``ac|trim|cg_travel_mac``. Default ``None``: untrimmed.
     """
 
     def initialize(self) -> None:
@@ -123,6 +124,7 @@ class SizingMissionAnalysis(om.Group):
         if self.options["trim"] is not None:
             tail = tail_settings(self.options["trim"], aircraft)
             data.add_output(TRIM_INPUTS["cg"][0], val=self.options["trim"].cg)
+            data.add_output(TRIM_INPUTS["cg_travel"][0], val=self.options["trim"].cg_travel)
         self._add_geometry()
         self._add_weights_and_lift()
         self.add_subsystem(

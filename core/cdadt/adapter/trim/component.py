@@ -45,7 +45,7 @@ from cdadt.adapter.trim.relations import (
     tail_contribution,
 )
 from cdadt.adapter.trim.tail import TailSettings, tail_settings
-from cdadt.cases.trim import CG_INPUT
+from cdadt.cases.trim import CG_INPUT, CG_TRAVEL_INPUT
 from cdadt.models import AerodynamicLoads, FlightCondition, LoadsError, TrapezoidalPlanform
 from cdadt.models.contract import contract_problems, moment_slope_problem, moment_support_problem
 from cdadt.models.errors import numpy_failure
@@ -64,11 +64,13 @@ TRIM_INPUTS: dict[str, tuple[str, str | None]] = {
     "tail_area": ("ac|geom|hstab|S_ref", "m**2"),
     "tail_arm": ("ac|geom|hstab|c4_to_wing_c4", "m"),
     "cg": (CG_INPUT, None),
+    "cg_travel": (CG_TRAVEL_INPUT, None),
 }
-"""The scalar inputs trim adds: OpenConcept's tail area and arm, and the CG in mean aerodynamic chords.
+"""The scalar inputs trim adds: OpenConcept's tail area and arm, the CG and its travel in mean aerodynamic chords.
 
-The CG's name is in the ``ac|`` namespace so that OpenConcept's mission promotes it to every phase
-as it does the aircraft data.
+The mission is flown at the CG (the forward one of a range); the static margin is taken at the
+CG plus its travel (the aft one). The names are in the ``ac|`` namespace so that OpenConcept's
+mission promotes them to every phase as it does the aircraft data.
 """
 
 _TRIM_STEPS = 30
@@ -130,7 +132,8 @@ class TrimmedLoadsComp(om.ExplicitComponent):
         for name, units in (*NODE_INPUTS.values(), (DYNAMIC_PRESSURE, "Pa")):
             self.add_input(name, val=0.0 if name in ("fltcond|M", "fltcond|h") else 1.0, shape=(nn,), units=units)
         for name, units in (*WING_INPUTS.values(), *TRIM_INPUTS.values()):
-            self.add_input(name, val={"ac|trim|cg_mac": 0.25, "ac|geom|wing|c4sweep": 0.0}.get(name, 1.0), units=units)
+            start = {CG_INPUT: 0.25, CG_TRAVEL_INPUT: 0.0, "ac|geom|wing|c4sweep": 0.0}.get(name, 1.0)
+            self.add_input(name, val=start, units=units)
         self.add_output("drag", val=0.0, shape=(nn,), units="N")
         self.add_output("CL_wing", val=0.0, shape=(nn,))
         self.add_output("CL_tail", val=0.0, shape=(nn,))
@@ -146,7 +149,8 @@ class TrimmedLoadsComp(om.ExplicitComponent):
         }
         if moment_slope_problem(model) is None:
             # the tail's term in Mach and every wing and tail number; the wing's centre through its lift
-            self._depends["static_margin"] = wing_lift | {"mach", "area", "AR", "sweep", "taper", "tail_area"}
+            stability = {"mach", "area", "AR", "sweep", "taper", "tail_area", "cg_travel"}
+            self._depends["static_margin"] = wing_lift | stability
         nodes = np.arange(nn)
         column = np.zeros(nn, dtype=int)
         self.declare_partials("drag", DYNAMIC_PRESSURE, rows=nodes, cols=nodes)
@@ -169,7 +173,8 @@ class TrimmedLoadsComp(om.ExplicitComponent):
         outputs["CL_tail"] = tail_lift
         point = self._neutral_point(inputs, trim)
         outputs["neutral_point"] = point
-        outputs["static_margin"] = point - inputs[TRIM_INPUTS["cg"][0]].item()
+        aft = inputs[TRIM_INPUTS["cg"][0]].item() + inputs[TRIM_INPUTS["cg_travel"][0]].item()
+        outputs["static_margin"] = point - aft
 
     def _neutral_point(self, inputs: Any, trim: _Trim) -> np.ndarray:
         tail = self.options["tail"]
@@ -279,7 +284,7 @@ class TrimmedLoadsComp(om.ExplicitComponent):
             np.minimum(trim.condition.mach, 0.95),
         )
         gradients["mach"] = gradients["mach"] * np.where(below_clip, sign, 0.0)
-        gradients["cg"] = -1.0
+        gradients["cg"] = gradients["cg_travel"] = -1.0
         return gradients
 
     def _evaluate(self, inputs: Any) -> _Trim:

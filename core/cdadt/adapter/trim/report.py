@@ -4,11 +4,14 @@ Read from the :class:`~cdadt.adapter.trim.TrimmedLoadsComp` of every flight phas
 (:data:`cdadt.cases.PHASES`; the takeoff roll, on the ground, is not a trimmed flight point):
 
 ``static_margin``
-    The smallest static margin at any node, in mean aerodynamic chords.
+    The smallest static margin at any node, in mean aerodynamic chords, at the aft CG.
 ``neutral_point_mac``
     The neutral point at that node, in mean aerodynamic chords aft of the chord's leading edge.
 ``cg_mac``
-    The CG, the same measure.
+    The CG the mission is flown at (the forward one of a range), the same measure.
+``cg_range_mac``
+    ``[forward, aft]``: the CG the mission is flown at, and the one the static margin is taken at
+    (the same CG twice without a range).
 ``tail_CL``
     ``[min, max]`` of the tail's lift coefficient (on its own area) over the flight phases.
 ``trim_drag_counts``
@@ -38,6 +41,7 @@ TRIM_KEYS = (
     "static_margin",
     "neutral_point_mac",
     "cg_mac",
+    "cg_range_mac",
     "tail_CL",
     "trim_drag_counts",
     "static_margin_by_phase",
@@ -83,10 +87,12 @@ def trim_summary(problem: om.Problem, converged: bool = True) -> Mapping[str, An
     tail = np.concatenate(list(_per_phase(problem, "CL_tail").values()))
     cruise = _cruise_trim_drag(problem)
     weakest = int(np.argmin(margin))
+    forward = float(np.asarray(problem.get_val(TRIM_INPUTS["cg"][0])).item())
     return {
         "static_margin": float(margin[weakest]),
         "neutral_point_mac": float(point[weakest]),
-        "cg_mac": float(np.asarray(problem.get_val(TRIM_INPUTS["cg"][0])).item()),
+        "cg_mac": forward,
+        "cg_range_mac": [forward, forward + float(np.asarray(problem.get_val(TRIM_INPUTS["cg_travel"][0])).item())],
         "tail_CL": [float(tail.min()), float(tail.max())],
         "trim_drag_counts": float(cruise / COUNT),
         "static_margin_by_phase": {phase: float(np.min(values)) for phase, values in by_phase.items()},
