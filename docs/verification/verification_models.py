@@ -348,7 +348,7 @@ QUICK_MACH_POINTS = (0.3, 0.78, 0.89)
 
 def section_mach(context: Context) -> None:
     from cdadt_openavl.lattice import HalfWing
-    from cdadt_openavl.loads import lattice_inputs
+    from cdadt_openavl.workspace import lattice_inputs
 
     planform = b738_planform()
     machs = QUICK_MACH_POINTS if context.quick else MACH_POINTS

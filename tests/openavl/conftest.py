@@ -13,7 +13,7 @@ if str(PLUGIN_ROOT) not in sys.path:
 
 from cdadt.models import TrapezoidalPlanform  # noqa: E402
 from cdadt_openavl.lattice import HalfWing, LatticeEngine  # noqa: E402
-from cdadt_openavl.loads import lattice_inputs  # noqa: E402
+from cdadt_openavl.workspace import lattice_inputs  # noqa: E402
 
 
 def trapezoid(

@@ -10,7 +10,7 @@ from cdadt.models import FlightCondition, LoadsError, TrapezoidalPlanform
 from cdadt.plugins import get_model
 from cdadt_openavl import LatticeWorkspace, OpenAVLLoads
 from cdadt_openavl.lattice import HalfWing
-from cdadt_openavl.loads import lattice_inputs
+from cdadt_openavl.workspace import lattice_inputs
 
 B738 = {"area": 124.6, "aspect_ratio": 9.45, "sweep": 25.0, "taper": 0.159}
 CONDITION = FlightCondition(CL=[0.1, 0.5, 0.8], mach=[0.05, 0.45, 0.78], dynamic_pressure=1e4)

@@ -9,7 +9,7 @@ from cdadt.models.section_moment import wing_zero_lift_moment
 from cdadt_openavl import OpenAVLLoads
 from cdadt_openavl.lattice import HalfWing, LatticeEngine
 from cdadt_openavl.lattice.moment import SINE_EDGE, moment_at_lift
-from cdadt_openavl.loads import lattice_inputs
+from cdadt_openavl.workspace import lattice_inputs
 
 B738 = (124.6, 9.45, 25.0, 0.159)
 WINGS = [B738, (20.0, 6.0, 5.0, 1.4), (50.0, 3.0, 35.0, 0.25), (60.0, 18.0, -8.0, 0.4)]

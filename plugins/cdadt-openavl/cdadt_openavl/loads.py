@@ -28,7 +28,6 @@ adjoints of the moment and the near-field lift, asked for only when
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any, ClassVar
 
@@ -36,47 +35,19 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from cdadt.models import AeroCoefficients, AerodynamicLoads, FlightCondition, LoadsError, Planform, TrapezoidalPlanform
-from cdadt.models.forward import FORWARD, jacobian
 from cdadt.models.section_moment import wing_zero_lift_moment
-from cdadt.models.store import SolvedStore
 from cdadt.models.validation import finite_float, finite_vector, per_point
 from cdadt_openavl import lattice
-from cdadt_openavl.lattice import HalfWing, LatticeEngine, LatticeError, Polar
+from cdadt_openavl.lattice import LatticeError
 from cdadt_openavl.lattice.mach import LEBESGUE_MAX
 from cdadt_openavl.lattice.moment import MOMENT_TERMS, moment_at_lift, moment_slope_at_lift
+from cdadt_openavl.workspace import DRAG_TERMS, PLANFORM_NAMES, LatticeWorkspace, SolvedPlanform
 
 __all__ = ["LatticeWorkspace", "OpenAVLLoads"]
 
-_POLAR_TERMS = ("CDmin", "k", "CLminD", *MOMENT_TERMS)
-# The terms of the drag polar, differentiated for drag_gradients.
-_DRAG_TERMS = ("CDmin", "k", "CLminD")
-_PLANFORM_NAMES = ("area", "AR", "sweep", "taper")
 # An inviscid lattice's coefficients are scale-invariant: at fixed AR, sweep and taper the area
 # changes the wing's size, not its shape, so dCD/darea is zero and not declared.
 _SHAPE_NAMES = ("AR", "sweep", "taper")
-# Engine inputs in the order of lattice.INPUT_NAMES, less Mach (a flight-condition input).
-_GEOMETRY_INPUTS = tuple(name for name in lattice.INPUT_NAMES if name != "mach")
-
-
-def lattice_inputs(area: Any, aspect_ratio: Any, sweep: Any, taper: Any, arrays: Any = np) -> dict[str, Any]:
-    """Return the half wing's engine inputs from the four planform numbers, in ``arrays``.
-
-    The one place the planform becomes a lattice: evaluated with numpy for the solve and with
-    :data:`cdadt.models.forward.FORWARD` for its Jacobian. Reference area, span and mean aerodynamic chord are the
-    planform's own; the moment reference is the quarter point of the mean aerodynamic chord.
-    """
-    g = TrapezoidalPlanform.geometry(area, aspect_ratio, sweep, taper, arrays=arrays)
-    zero = 0.0 * g["span"]
-    return {
-        "xles": arrays.stack([zero, g["tip_leading_edge"]]),
-        "yles": arrays.stack([zero, g["semi_span"]]),
-        "zles": arrays.stack([zero, zero]),
-        "chords": arrays.stack([g["root_chord"], g["tip_chord"]]),
-        "Sref": area + zero,
-        "Cref": g["mean_aerodynamic_chord"],
-        "Bref": g["span"],
-        "XYZref": arrays.stack([g["mac_leading_edge"] + 0.25 * g["mean_aerodynamic_chord"], zero, zero]),
-    }
 
 
 def _check_mach_samples(model_name: str, samples: Any) -> None:
@@ -103,126 +74,6 @@ def _check_mach_samples(model_name: str, samples: Any) -> None:
             f"errors {amplification:.3g}-fold (at most {LEBESGUE_MAX:g}); use fewer samples or Chebyshev "
             "points, cdadt_openavl.lattice.chebyshev_samples(low, high, count)"
         )
-
-
-def _chained(polars: Sequence[Polar], terms: Sequence[str], geometry: np.ndarray) -> np.ndarray:
-    """Return ``[sample, term, planform]``: each polar's adjoint partials of ``terms`` times the geometry Jacobian."""
-    partials = np.array(
-        [
-            [np.concatenate([np.ravel(polar.partials[term][name]) for name in _GEOMETRY_INPUTS]) for term in terms]
-            for polar in polars
-        ]
-    )
-    chained = partials @ geometry
-    chained.setflags(write=False)
-    return chained
-
-
-def _planform_inputs(planform_vector: Any) -> dict[str, Any]:
-    return lattice_inputs(*(planform_vector[i] for i in range(len(_PLANFORM_NAMES))), arrays=FORWARD)
-
-
-@dataclass(frozen=True)
-class SolvedPlanform:
-    """The polars of one planform at every Mach sample of one lattice density.
-
-    Attributes
-    ----------
-    polars : tuple of Polar
-        One per Mach sample, in the order of the samples.
-    terms : Mapping[str, numpy.ndarray]
-        Each polar coefficient (``CDmin``, ``k``, ``CLminD`` and the moment polar's
-        :data:`~cdadt_openavl.lattice.moment.MOMENT_TERMS`) at every sample.
-    planform_gradients : numpy.ndarray or None
-        ``[sample, term, planform]``: d(CDmin, k, CLminD) / d(area, AR, sweep, taper) at each
-        sample, the engine's adjoint partials chained through the geometry Jacobian. ``None``
-        when solved for values only.
-    moment_gradients : numpy.ndarray or None
-        ``[sample, term, planform]``: the same for the moment polar's terms; ``None`` unless
-        solved with moments.
-    """
-
-    polars: tuple[Polar, ...]
-    terms: Mapping[str, np.ndarray]
-    planform_gradients: np.ndarray | None
-    moment_gradients: np.ndarray | None = None
-
-
-class LatticeWorkspace:
-    """The study-owned store of the vortex-lattice model.
-
-    Holds one :class:`~cdadt_openavl.lattice.LatticeEngine` — one reusable optvl solver per
-    lattice density, updated in place, and the solved polars keyed by geometry, Mach sample and
-    density — and the planforms solved at all samples (a :class:`~cdadt.models.store.SolvedStore`:
-    the last ``planforms`` solved with their planform gradients and, apart, the last
-    ``planforms`` solved for values only), so that the many evaluations of a study at one
-    geometry cost a lookup, and the wings a finite difference or a line search visits never push
-    out the ones whose derivatives were solved. Create one per study with
-    :meth:`OpenAVLLoads.new_workspace` and hand it to every build; one store handed to several
-    studies or checks serves each wing it holds to all of them.
-    """
-
-    def __init__(self, cache_size: int = 256, planforms: int = 64) -> None:
-        self.engine = LatticeEngine(cache_size=cache_size)
-        self._planforms = SolvedStore(planforms)
-
-    def __len__(self) -> int:
-        return len(self._planforms)
-
-    def solved(
-        self, planform: TrapezoidalPlanform, options: Mapping[str, Any], derivatives: bool, moments: bool = False
-    ) -> SolvedPlanform:
-        """Return (solving if needed) the planform's polars at every Mach sample of ``options``.
-
-        ``moments`` (with ``derivatives``) also differentiates the moment polar, which costs
-        three more adjoints per Mach sample than the drag's four.
-
-        Raises
-        ------
-        LatticeError
-            From the engine: an input it refuses, or a failed solve.
-        """
-        density = (options["chordwise_panels"], options["spanwise_panels"])
-        key = (planform.key, density, tuple(options["mach_samples"]))
-        moments = moments and derivatives
-        hit = self._planforms.get(key, derivatives)
-        if hit is not None and (hit.moment_gradients is not None or not moments):
-            return hit
-        wing = HalfWing(**lattice_inputs(*planform.key))
-        if derivatives:
-            polars = tuple(
-                self.engine.solve_with_derivatives(wing, mach, *density, moments=moments)
-                for mach in options["mach_samples"]
-            )
-        else:
-            polars = tuple(self.engine.solve(wing, mach, *density) for mach in options["mach_samples"])
-        gradients = moment_gradients = None
-        if derivatives:
-            inputs_jacobian = self.geometry_jacobian(planform)
-            # Rows of the flattened engine inputs, in the order their partials are flattened.
-            geometry = np.concatenate(
-                [np.reshape(inputs_jacobian[name], (-1, len(_PLANFORM_NAMES))) for name in _GEOMETRY_INPUTS]
-            )
-            gradients = _chained(polars, _DRAG_TERMS, geometry)
-            if moments:
-                moment_gradients = _chained(polars, MOMENT_TERMS, geometry)
-        terms = {term: np.array([getattr(polar, term) for polar in polars]) for term in _POLAR_TERMS}
-        entry = SolvedPlanform(polars, MappingProxyType(terms), gradients, moment_gradients)
-        self._planforms.put(key, entry, derivatives)
-        return entry
-
-    def geometry_jacobian(self, planform: TrapezoidalPlanform) -> dict[str, np.ndarray]:
-        """Return d(engine input)/d(area, AR, sweep, taper), each of shape ``input.shape + (4,)``.
-
-        Forward mode through the same statement the solve uses (:func:`lattice_inputs`), exact
-        and far cheaper than the lattice solve beside it.
-        """
-        return jacobian(_planform_inputs, np.asarray(planform.key, dtype=np.float64))
-
-    def close(self) -> None:
-        """Release the solvers' temporary files now rather than at exit."""
-        self._planforms.clear()
-        self.engine.close()
 
 
 class OpenAVLLoads(AerodynamicLoads):
@@ -356,7 +207,7 @@ class OpenAVLLoads(AerodynamicLoads):
                 f"{self.model_name}: Mach {mach[outside][0]!r} is outside the solved range "
                 f"[{samples[0]}, {samples[-1]}] (set the option mach_samples to cover it)"
             )
-        return lattice.mach_weights(samples, mach)
+        return self._workspace.mach_weights(samples, mach)
 
     def _cd0(self, condition: FlightCondition) -> np.ndarray:
         return per_point("zero_lift_drag", self._zero_lift_drag, len(condition), LoadsError)
@@ -385,7 +236,7 @@ class OpenAVLLoads(AerodynamicLoads):
         cl = condition.CL
         _, per_cl, per_term = self._moment(cl, self._terms(solved, weights))
         mach_slopes = self._terms(solved, d_weights)
-        planform_total = np.zeros((len(cl), len(_PLANFORM_NAMES)))
+        planform_total = np.zeros((len(cl), len(PLANFORM_NAMES)))
         for index, term in enumerate(MOMENT_TERMS):
             planform_total += per_term[term][:, None] * (weights @ solved.moment_gradients[:, index, :])
         _, per_ar, per_degree = wing_zero_lift_moment(
@@ -396,7 +247,7 @@ class OpenAVLLoads(AerodynamicLoads):
             "CL": per_cl,
             "mach": sum(per_term[term] * mach_slopes[term] for term in MOMENT_TERMS),
         }
-        for column, name in enumerate(_PLANFORM_NAMES):
+        for column, name in enumerate(PLANFORM_NAMES):
             if name in _SHAPE_NAMES:
                 gradients[name] = planform_total[:, column] + camber[name]
         return gradients
@@ -415,11 +266,11 @@ class OpenAVLLoads(AerodynamicLoads):
         except LatticeError as exc:
             raise LoadsError(f"{self.model_name}: {exc}") from None
         mach_slopes = self._terms(solved, d_weights)
-        planform_total = np.zeros((len(cl), len(_PLANFORM_NAMES)))
+        planform_total = np.zeros((len(cl), len(PLANFORM_NAMES)))
         for index, term in enumerate(MOMENT_TERMS):
             planform_total += per_term[term][:, None] * (weights @ solved.moment_gradients[:, index, :])
         gradients = {"CL": per_cl, "mach": sum(per_term[term] * mach_slopes[term] for term in MOMENT_TERMS)}
-        for column, name in enumerate(_PLANFORM_NAMES):
+        for column, name in enumerate(PLANFORM_NAMES):
             if name in _SHAPE_NAMES:
                 gradients[name] = planform_total[:, column]
         return gradients
@@ -444,10 +295,10 @@ class OpenAVLLoads(AerodynamicLoads):
         }
 
         # d term / d planform at each Mach sample, interpolated to the flight points
-        planform_total = np.zeros((len(cl), len(_PLANFORM_NAMES)))
-        for index, term in enumerate(_DRAG_TERMS):
+        planform_total = np.zeros((len(cl), len(PLANFORM_NAMES)))
+        for index, term in enumerate(DRAG_TERMS):
             planform_total += sensitivity[term][:, None] * (weights @ solved.planform_gradients[:, index, :])
-        for column, name in enumerate(_PLANFORM_NAMES):
+        for column, name in enumerate(PLANFORM_NAMES):
             if name in _SHAPE_NAMES:
                 gradients[name] = planform_total[:, column]
         gradients["area"] = np.zeros_like(cl)  # scale invariance, exactly (see _SHAPE_NAMES)

@@ -47,7 +47,8 @@ MOMENT_TERMS = ("lift_slope", "lift_cubic", "moment_sine", "moment_square")
 SINE_EDGE = math.sin(math.radians(60.0))
 """Sine of the largest angle of attack the moment polar is followed to."""
 
-_NEWTON_STEPS = 8  # from CL/b the cubic's root is met to rounding in 5 at the edge; fixed for determinism
+_NEWTON_STEPS = 8  # from CL/b the cubic's root is met to rounding in 5 at the edge
+_ROUNDING = 4.0 * np.finfo(float).eps  # a Newton step this small (relative) is the root's rounding
 
 
 def _moment_samples(alphas_deg: tuple[float, ...]) -> tuple[int, int]:
@@ -95,21 +96,23 @@ def _edge(b: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndar
     below half its value at zero lift: there the cubic still rises steeply enough for Newton's
     method from ``CL / b``.
     """
-    with np.errstate(divide="ignore", invalid="ignore"):
-        turn = np.sqrt(np.where(d < 0.0, b / (-6.0 * d), np.inf))
+    # divisions only where they are taken (no floating-point warnings to silence: a cheap call)
+    turn = np.sqrt(np.divide(b, -6.0 * d, out=np.full_like(b, np.inf), where=(d < 0.0) & (b > 0.0)))
     sooner = turn < SINE_EDGE
     edge = np.where(sooner, turn, SINE_EDGE)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        per_b = np.where(sooner, edge / (2.0 * b), 0.0)
-        per_d = np.where(sooner, -edge / (2.0 * d), 0.0)
+    per_b = np.divide(edge, 2.0 * b, out=np.zeros_like(edge), where=sooner)
+    per_d = np.divide(-edge, 2.0 * d, out=np.zeros_like(edge), where=sooner)
     return edge, per_b, per_d
 
 
-def lift_sine(cl: np.ndarray, b: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def lift_sine(
+    cl: np.ndarray, b: np.ndarray, d: np.ndarray, edge: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Return ``sin(alpha)`` at which the near-field lift is ``cl``, and where ``|cl|`` lies beyond the edge.
 
-    The root of ``b s + d s^3 = cl`` within the edge (:func:`_edge`), by a fixed number of
-    Newton steps from ``cl / b``; beyond the edge's lift, the edge.
+    The root of ``b s + d s^3 = cl`` within the edge (:func:`_edge`), by Newton steps from
+    ``cl / b`` until a step moves it by rounding only (Newton's convergence is quadratic: the
+    root is then met to rounding), at most eight; beyond the edge's lift, the edge.
 
     Raises
     ------
@@ -120,11 +123,20 @@ def lift_sine(cl: np.ndarray, b: np.ndarray, d: np.ndarray) -> tuple[np.ndarray,
     cl, b, d = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (cl, b, d)))
     if not np.all(b > 0.0):
         raise LatticeError(f"the lift does not rise with the angle of attack (dCLff/dsin(alpha) = {b.min()!r})")
-    edge, _, _ = _edge(b, d)
+    if edge is None:
+        edge, _, _ = _edge(b, d)
     beyond = np.abs(cl) >= b * edge + d * edge**3
-    s = np.clip(cl / b, -edge, edge)
+    # minimum and maximum rather than clip, and products rather than powers: this runs at every
+    # evaluation of the moment, where numpy's per-call overhead is most of the cost
+    low = -edge
+    s = np.minimum(np.maximum(cl / b, low), edge)
     for _ in range(_NEWTON_STEPS):
-        s = np.clip(s - (b * s + d * s**3 - cl) / (b + 3.0 * d * s**2), -edge, edge)
+        square = s * s
+        stepped = np.minimum(np.maximum(s - (b * s + d * square * s - cl) / (b + 3.0 * d * square), low), edge)
+        done = np.all(np.abs(stepped - s) <= _ROUNDING * np.abs(stepped))
+        s = stepped
+        if done:
+            break
     s = np.where(beyond, np.copysign(edge, cl), s)
     residual = np.where(beyond, 0.0, b * s + d * s**3 - cl)
     if np.any(np.abs(residual) > 1e-13 * np.maximum(1.0, np.abs(cl))):
@@ -141,13 +153,13 @@ def moment_at_lift(
     ``terms`` maps each of :data:`MOMENT_TERMS` to its value at every point (or one value).
     """
     b, d, p, q = np.broadcast_arrays(*(np.asarray(terms[name], dtype=float) for name in MOMENT_TERMS))
-    s, beyond = lift_sine(cl, b, d)
+    edge, edge_per_b, edge_per_d = _edge(b, d)
+    s, beyond = lift_sine(cl, b, d, edge)
     c = np.sqrt(1.0 - s * s)
     cm = p * s * c + q * s * s
     along = p * (1.0 - 2.0 * s * s) / c + 2.0 * q * s  # dCm/ds
     # ds/d(CL, b, d): the root of the cubic inside the edge, the edge itself beyond it
     slope = b + 3.0 * d * s * s
-    _, edge_per_b, edge_per_d = _edge(b, d)
     sign = np.sign(s)
     per_cl = np.where(beyond, 0.0, 1.0 / slope)
     per_b = np.where(beyond, sign * edge_per_b, -s / slope)
