@@ -88,10 +88,15 @@ class _Trim:
     planform: TrapezoidalPlanform
     wing_lift: np.ndarray
     wing_drag: np.ndarray
-    moment_slope: np.ndarray
+    moment_gradients: dict[str, np.ndarray]
     arm: float
     chord: float
     chord_gradient: np.ndarray
+
+    @property
+    def moment_slope(self) -> np.ndarray:
+        """dCm/dCL at the wing's trimmed lift (zero for a model whose moment does not depend on it)."""
+        return np.broadcast_to(np.asarray(self.moment_gradients.get("CL", 0.0), dtype=float), self.wing_lift.shape)
 
 
 class TrimmedLoadsComp(om.ExplicitComponent):
@@ -200,9 +205,9 @@ class TrimmedLoadsComp(om.ExplicitComponent):
         trim = self._evaluate(inputs)
         model_name = self.options["model"].model_name
         tail = self.options["tail"]
+        moment_gradients = trim.moment_gradients
         try:
             drag_gradients = trim.model.drag_gradients(trim.wing_condition, trim.planform)
-            moment_gradients = trim.model.moment_gradients(trim.wing_condition, trim.planform)
             slope_gradients = (
                 trim.model.moment_slope_gradients(trim.wing_condition, trim.planform)
                 if "static_margin" in self._depends
@@ -320,8 +325,10 @@ class TrimmedLoadsComp(om.ExplicitComponent):
         The trim residual's slope is the tail arm in chords (about 4 on a transport) plus the
         moment's slope (a few hundredths), so a first step with the arm alone lands within a
         few per cent of the error, and secant steps, which ask the model for coefficients only,
-        finish the root to rounding. The moment's slope, for the partials and the neutral point,
-        is asked for once, at the trimmed lift.
+        finish the root to rounding. Every iterate depends on these inputs alone, never on an
+        earlier evaluation, so the outputs are functions of the inputs to the last bit (what a
+        finite difference and the sparsity checks assume). The moment's gradients, for the
+        partials and the neutral point, are asked for once, at the trimmed lift.
         """
         chord, chord_gradient = mean_aerodynamic_chord(planform.area, planform.aspect_ratio, planform.taper)
         arm = inputs[TRIM_INPUTS["tail_arm"][0]].item() / chord
@@ -351,12 +358,10 @@ class TrimmedLoadsComp(om.ExplicitComponent):
             slope_of_residual = np.where(np.isfinite(secant) & (secant != 0.0), secant, slope_of_residual)
         if not np.all(np.abs(residual) <= tolerance):
             raise LoadsError(f"the trim did not converge (moment residual {np.max(np.abs(residual)):.3g})")
-        declares_lift = "CL" in type(model).MOMENT_DEPENDS_ON
-        if declares_lift:
-            slope = np.asarray(model.moment_gradients(wing_condition, planform)["CL"], dtype=float)
-        else:
-            slope = np.zeros_like(wing_lift)
-        wing_drag = np.array(coefficients.CD, dtype=float)
+        gradients = {
+            name: np.broadcast_to(np.asarray(value, dtype=float), wing_lift.shape)
+            for name, value in model.moment_gradients(wing_condition, planform).items()
+        }
         return _Trim(
             inputs=snapshot,
             model=model,
@@ -364,8 +369,8 @@ class TrimmedLoadsComp(om.ExplicitComponent):
             wing_condition=wing_condition,
             planform=planform,
             wing_lift=wing_lift,
-            wing_drag=wing_drag,
-            moment_slope=slope,
+            wing_drag=np.array(coefficients.CD, dtype=float),
+            moment_gradients=gradients,
             arm=arm,
             chord=chord,
             chord_gradient=chord_gradient,
