@@ -19,13 +19,21 @@ from cdadt.conformance import run_check, run_checks
 from cdadt.conformance.coefficient_checks import check_reported_coefficients
 from cdadt.conformance.composition_checks import check_composition
 from cdadt.conformance.derivative_checks import check_gradient_accuracy
-from cdadt.conformance.panel import PANEL_ENVELOPE, checked_envelope, dynamic_pressure, envelope_wings
+from cdadt.conformance.differences import domain
+from cdadt.conformance.moment_checks import check_moment_gradient_accuracy
+from cdadt.conformance.panel import (
+    PANEL_ENVELOPE,
+    checked_envelope,
+    dynamic_pressure,
+    envelope_wings,
+    evaluable_envelope,
+)
 from cdadt.conformance.sandbox_checks import check_isolation
 from cdadt.conformance.shared_state_checks import check_shared_state
 from cdadt.conformance.suite import INTRODUCED, provisional_note
 from cdadt.conformance.variant_checks import check_option_variants
-from cdadt.models import AeroCoefficients, compose
-from cdadt_buildup import ViscousLiftLoads
+from cdadt.models import AeroCoefficients, LoadsError, compose
+from cdadt_buildup import KornWaveLoads, ViscousLiftLoads
 from cdadt_polar import PolarLoads
 
 # ---------------------------------------------------------------- the broken models and their twins
@@ -319,6 +327,28 @@ def test_a_part_wrong_beyond_its_own_envelope_fails_the_buildup_naming_the_part(
     assert run_check(compose(PolarLoads, ViscousLiftLoads), check_composition).status == "passed"
 
 
+class RefusesBeyondMachNine(PolarLoads):
+    """A cambered polar that, like the lattice at its last Mach sample, refuses beyond Mach 0.9."""
+
+    model_name = "refuses_beyond_mach_nine"
+    OPTIONS = {"cm0": -0.04, "x_ac": 0.31}
+    ENVELOPE = {"mach": (0.0, 0.9)}
+
+    def coefficients(self, condition, planform):
+        if np.any(condition.mach > 0.9):
+            raise LoadsError(f"Mach {condition.mach.max()!r} is outside the solved range [0, 0.9]")
+        return super().coefficients(condition, planform)
+
+
+def test_a_buildups_differences_step_inward_where_a_part_would_refuse():
+    buildup = compose(RefusesBeyondMachNine, KornWaveLoads)  # the wave part bounds no Mach
+    assert "mach" not in checked_envelope(buildup) and evaluable_envelope(buildup)["mach"] == (0.0, 0.9)
+    assert domain(buildup, "mach") == (0.0, 0.9)
+    assert any(np.any(wing.condition.mach == 0.9) for wing in envelope_wings(buildup))  # a point at the edge
+    result = run_check(buildup, check_moment_gradient_accuracy)
+    assert result.status == "passed", result.message
+
+
 # ---------------------------------------------------------------- options
 
 
@@ -358,6 +388,7 @@ def test_every_new_check_is_listed_and_warns_until_the_next_minor_version():
         "moment_gradient_accuracy",
         "moment_sparsity",
         "moment_points_independent",
+        "moment_slope_gradients",
     }
     assert "a warning until 1.2" in provisional_note("between_samples")
     assert provisional_note("gradient_accuracy") == ""

@@ -11,6 +11,7 @@ from cdadt.conformance.moment_checks import (
     check_moment_gradient_accuracy,
     check_moment_gradient_keys,
     check_moment_points_independent,
+    check_moment_slope_gradients,
     check_moment_sparsity,
 )
 from cdadt.models import AeroCoefficients, AerodynamicLoads, contract
@@ -23,9 +24,11 @@ MOMENT_CHECKS = (
     check_moment_gradient_accuracy,
     check_moment_sparsity,
     check_moment_points_independent,
+    check_moment_slope_gradients,
 )
 MOMENT_IDS = {"moment_depends_on", "moment_gradient_keys", "moment_gradient_accuracy", "moment_sparsity"} | {
-    "moment_points_independent"
+    "moment_points_independent",
+    "moment_slope_gradients",
 }
 
 # A moment polar with a slope, so that a wrong slope is visible.
@@ -84,6 +87,10 @@ class _CamberedPolar(Sloped):
         cm0, _, _ = wing_zero_lift_moment(-0.05, planform.aspect_ratio, planform.sweep)
         return AeroCoefficients(CL=plain.CL, CD=plain.CD, Cm=plain.Cm + cm0)
 
+    def moment_slope_gradients(self, condition, planform):
+        # the camber's moment does not change with lift: the slope moves with nothing
+        return {name: np.zeros_like(condition.CL) for name in self.MOMENT_DEPENDS_ON}
+
 
 class UndeclaredMomentSweep(_CamberedPolar):
     """Cm moves with AR and sweep; only AR is declared."""
@@ -127,6 +134,30 @@ class MomentIndependentOfPointCount(Sloped):
         return AeroCoefficients(CL=plain.CL, CD=plain.CD, Cm=plain.Cm + 1e-9)
 
 
+class _CurvedMoment(Sloped):
+    """A moment polar that bends: Cm gains 0.03 CL², so the aerodynamic centre moves with lift."""
+
+    def coefficients(self, condition, planform):
+        plain = super().coefficients(condition, planform)
+        return AeroCoefficients(CL=plain.CL, CD=plain.CD, Cm=plain.Cm + 0.03 * condition.CL**2)
+
+    def moment_gradients(self, condition, planform):
+        return {"CL": super().moment_gradients(condition, planform)["CL"] + 0.06 * condition.CL}
+
+
+class StraightMomentSlope(_CurvedMoment):
+    """Says the slope does not change with lift (the straight polar's zero), where it does."""
+
+    model_name = "broken_straight_moment_slope"
+
+
+class BentMomentSlope(_CurvedMoment):
+    model_name = "twin_bent_moment_slope"
+
+    def moment_slope_gradients(self, condition, planform):
+        return {"CL": np.full_like(condition.CL, 0.06)}
+
+
 class NoMoments(PolarLoads):
     """A model that offers no moment gradients: valid, and every moment check but one skips it."""
 
@@ -146,6 +177,7 @@ def _statuses(model, checks=MOMENT_CHECKS):
         (WrongMomentSlope, RightMomentSlope, "moment_gradient_accuracy", "d Cm/d CL is off by"),
         (UndeclaredMomentSweep, DeclaredMomentSweep, "moment_sparsity", "Cm moves with sweep"),
         (MomentDependsOnPointCount, MomentIndependentOfPointCount, "moment_points_independent", "evaluated alone"),
+        (StraightMomentSlope, BentMomentSlope, "moment_slope_gradients", "d(dCm/dCL)/d CL is off by"),
     ],
     ids=lambda value: value.__name__ if isinstance(value, type) else None,
 )
@@ -166,6 +198,17 @@ def test_a_model_without_moment_gradients_is_valid_and_skipped_with_the_reason()
         assert "offers no pitching-moment gradients" in found[check].message
     assert "offers no pitching-moment gradients" in contract.moment_support_problem(NoMoments)
     assert "without_moment_gradients" in contract.moment_support_problem(NoMoments)
+
+
+def test_a_model_without_moment_slope_gradients_is_skipped_by_the_slope_check_with_the_reason():
+    class SlopeOnly(Sloped):
+        model_name = "without_moment_slope_gradients"
+        moment_slope_gradients = AerodynamicLoads.moment_slope_gradients
+
+    found = _statuses(SlopeOnly)
+    assert found["moment_slope_gradients"].status == "skipped"
+    assert "offers no derivatives of its moment slope" in found["moment_slope_gradients"].message
+    assert {result.status for check, result in found.items() if check != "moment_slope_gradients"} == {"passed"}
 
 
 def test_declaring_moments_without_the_method_is_a_contract_problem():

@@ -16,12 +16,13 @@ by a fraction of itself fails however small it is in absolute terms.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
 
 import numpy as np
 
 from cdadt.conformance.evaluation import build_wing, coefficients_of
-from cdadt.conformance.panel import CD_FLOOR, LOWER_BOUNDS, NAME_SCALES, PanelWing, checked_envelope
+from cdadt.conformance.panel import CD_FLOOR, LOWER_BOUNDS, NAME_SCALES, PanelWing, evaluable_envelope
 from cdadt.models import AerodynamicLoads, TrapezoidalPlanform
 from cdadt.schema import PLANFORM_FIELDS
 
@@ -29,6 +30,7 @@ __all__ = [
     "EFFECT_STEP",
     "GRADIENT_RTOL",
     "RELATIVE_STEPS",
+    "Quantity",
     "domain",
     "finite_difference",
     "input_value",
@@ -102,6 +104,17 @@ def drag_coefficient_with(
     return np.array(getattr(coefficients_of(built, changed.condition, changed.planform), coefficient), dtype=float)
 
 
+Quantity = Callable[[AerodynamicLoads, PanelWing], np.ndarray]
+"""What a difference may be taken of besides a coefficient: a value of the built model on a wing."""
+
+
+def _quantity_with(
+    model: type[AerodynamicLoads], wing: PanelWing, name: str, value: np.ndarray, workspace: object, quantity: Quantity
+) -> np.ndarray:
+    changed = with_input(wing, name, value)
+    return np.array(quantity(build_wing(model, changed, workspace), changed), dtype=float)
+
+
 def finite_difference(
     model: type[AerodynamicLoads],
     wing: PanelWing,
@@ -110,8 +123,11 @@ def finite_difference(
     base_cd: np.ndarray,
     workspace: object = None,
     coefficient: str = "CD",
+    quantity: Quantity | None = None,
 ) -> np.ndarray:
-    """Return dCD/d``name`` (or d``coefficient``) at every point of ``wing`` by a second-order finite difference.
+    """Return dCD/d``name`` (or d``coefficient``, or of ``quantity``) at every point of ``wing``, second-order.
+
+    ``base_cd`` is the differenced value at the wing itself.
 
     Central where the step stays inside the input's domain (:func:`domain`); the one-sided
     second-order formula ``(-3 f0 + 4 f1 - f2) / 2h``, stepping inward, where it would not (Mach
@@ -128,8 +144,12 @@ def finite_difference(
     # Central: x -/+ h. Forward (at a lower bound): x + h, x + 2h. Backward (at an upper one): x - h, x - 2h.
     near = np.where(central, x - step, np.where(forward, x + step, x - step))
     far = np.where(central, x + step, np.where(forward, x + 2.0 * step, x - 2.0 * step))
-    f_near = drag_coefficient_with(model, wing, name, near, workspace, coefficient)
-    f_far = drag_coefficient_with(model, wing, name, far, workspace, coefficient)
+    if quantity is None:
+        f_near = drag_coefficient_with(model, wing, name, near, workspace, coefficient)
+        f_far = drag_coefficient_with(model, wing, name, far, workspace, coefficient)
+    else:
+        f_near = _quantity_with(model, wing, name, near, workspace, quantity)
+        f_far = _quantity_with(model, wing, name, far, workspace, quantity)
     # Divide by the steps actually represented in floating point, not the ones intended.
     centred = (f_far - f_near) / (far - near)
     one_sided = (-3.0 * base_cd + 4.0 * f_near - f_far) / (far - x)
@@ -140,11 +160,12 @@ def domain(model: type[AerodynamicLoads], name: str) -> tuple[float, float]:
     """Return where a difference of ``name`` may step: its physical lower bound and the model's ENVELOPE.
 
     A model may refuse outside its envelope (a lattice solved at Mach samples up to 0.9 refuses
-    Mach 0.909), so a difference at the envelope's edge steps inward, one-sided.
+    Mach 0.909), so a difference at the envelope's edge steps inward, one-sided; a buildup's
+    is where all its parts may be evaluated (:func:`~cdadt.conformance.panel.evaluable_envelope`).
     """
     low, high = LOWER_BOUNDS.get(name, -np.inf), np.inf
     if name in _ENVELOPED:
-        bounds = checked_envelope(model).get(name)
+        bounds = evaluable_envelope(model).get(name)
         if bounds is not None:
             low, high = max(low, bounds[0]), bounds[1]
     return low, high

@@ -9,6 +9,11 @@ own floor:
 
 with :data:`CM_FLOOR` in place of a drag count. A model that declares no moment gradients is
 valid: every check but ``moment_depends_on`` skips it, saying so.
+
+The derivatives of the moment slope (``moment_slope_gradients``, optional beyond the moment
+gradients) are judged against differences of the slope itself taken by central differences of
+Cm in CL, with :data:`SLOPE_FLOOR` (an aerodynamic centre's shift) as the floor; a model without
+them is skipped, saying so.
 """
 
 from __future__ import annotations
@@ -30,13 +35,16 @@ from cdadt.conformance.evaluation import build, build_wing, coefficients_of, fai
 from cdadt.conformance.outcomes import CheckSkipped, Measurement
 from cdadt.conformance.panel import CHECKED_NAMES, NAME_SCALES, PanelWing, envelope_wings, panel_wings
 from cdadt.models import AerodynamicLoads, FlightCondition, Planform, contract
+from cdadt.models.contract import moment_slope_problem
 
 __all__ = [
     "CM_FLOOR",
+    "SLOPE_FLOOR",
     "check_moment_depends_on",
     "check_moment_gradient_accuracy",
     "check_moment_gradient_keys",
     "check_moment_points_independent",
+    "check_moment_slope_gradients",
     "check_moment_sparsity",
     "moment_difference",
     "moment_gradients_problem",
@@ -48,6 +56,23 @@ CM_FLOOR = 1e-4
 On the B738 wing it is the moment a tail lift coefficient of about 2.5e-5 balances: far below
 anything trim or a static margin can resolve, and far above a solver's rounding.
 """
+
+
+SLOPE_FLOOR = 1e-4
+"""The smallest change in the moment slope dCm/dCL the slope check treats as meaningful.
+
+It moves the aerodynamic centre by 1e-4 of the mean aerodynamic chord: the accuracy a neutral
+point is verified to, and far below a static margin's resolution.
+"""
+
+SLOPE_STEPS = (1e-3, 1e-4)
+"""Relative steps of the slope check's outer difference (the inner one, in CL, is :data:`LIFT_STEP`).
+
+Two, not the drag's three: each outer point rebuilds the wing twice, and a lattice solves it.
+"""
+
+LIFT_STEP = 1e-4
+"""Relative step of the central difference in CL that gives the slope at one wing."""
 
 
 def _declared(model: type[AerodynamicLoads]) -> tuple[str, ...]:
@@ -64,18 +89,20 @@ def _declared(model: type[AerodynamicLoads]) -> tuple[str, ...]:
     return declared
 
 
-def moment_gradients_problem(result: object, model: type[AerodynamicLoads], condition: FlightCondition) -> str | None:
-    """Say what is wrong with what ``moment_gradients()`` returned, if anything."""
+def moment_gradients_problem(
+    result: object, model: type[AerodynamicLoads], condition: FlightCondition, method: str = "moment_gradients"
+) -> str | None:
+    """Say what is wrong with what ``moment_gradients()`` (or ``method``, with the same names) returned, if anything."""
     if not isinstance(result, Mapping):
-        return f"moment_gradients() returned {type(result).__name__}, not a dict"
+        return f"{method}() returned {type(result).__name__}, not a dict"
     declared = tuple(model.MOMENT_DEPENDS_ON)
     missing = [name for name in declared if name not in result]
     if missing:
-        return f"moment_gradients() has no {', '.join(map(repr, missing))}, which MOMENT_DEPENDS_ON declares"
+        return f"{method}() has no {', '.join(map(repr, missing))}, which MOMENT_DEPENDS_ON declares"
     extra = sorted(str(name) for name in result if name not in declared)
     if extra:
-        return f"moment_gradients() returns {extra}, which MOMENT_DEPENDS_ON does not declare"
-    return gradient_values_problem("moment_gradients", result, condition)
+        return f"{method}() returns {extra}, which MOMENT_DEPENDS_ON does not declare"
+    return gradient_values_problem(method, result, condition)
 
 
 def _moment_gradients_of(
@@ -104,13 +131,13 @@ def moment_difference(
     return finite_difference(model, wing, name, relative_step, base_cm, workspace, coefficient="Cm")
 
 
-def _error(analytic: np.ndarray, estimate: np.ndarray, reference: np.ndarray) -> np.ndarray:
-    scale = np.maximum(np.maximum(np.abs(analytic), np.abs(estimate)), CM_FLOOR / reference)
+def _error(analytic: np.ndarray, estimate: np.ndarray, reference: np.ndarray, floor: float = CM_FLOOR) -> np.ndarray:
+    scale = np.maximum(np.maximum(np.abs(analytic), np.abs(estimate)), floor / reference)
     return np.abs(analytic - estimate) / scale
 
 
 def _beyond_uncertainty(
-    analytic: np.ndarray, estimates: np.ndarray, best_step: np.ndarray, reference: np.ndarray
+    analytic: np.ndarray, estimates: np.ndarray, best_step: np.ndarray, reference: np.ndarray, floor: float = CM_FLOOR
 ) -> np.ndarray:
     """Per point, the error at the best step less the differences' spread there, relative as :func:`_error`."""
     columns = np.arange(estimates.shape[1])
@@ -121,7 +148,7 @@ def _beyond_uncertainty(
         moved = np.abs(estimates[np.clip(neighbour, 0, estimates.shape[0] - 1), columns] - best)
         spread = np.where(inside, np.minimum(spread, moved), spread)
     spread = np.where(np.isfinite(spread), spread, 0.0)
-    scale = np.maximum(np.maximum(np.abs(analytic), np.abs(best)), CM_FLOOR / reference)
+    scale = np.maximum(np.maximum(np.abs(analytic), np.abs(best)), floor / reference)
     return np.maximum(np.abs(analytic - best) - spread, 0.0) / scale
 
 
@@ -157,6 +184,52 @@ def _fail(model: type[AerodynamicLoads], wings: list[PanelWing], workspace: obje
                 f"reported_coefficients reports; this check would have said: {message}"
             )
     fail(model, message)
+
+
+_Worst = dict[str, tuple[float, str, float, float, float]]
+# name -> (error beyond the differences' spread, where, analytic, estimate, best relative step)
+
+
+def _judge(
+    worst: _Worst,
+    name: str,
+    wing: PanelWing,
+    analytic: np.ndarray,
+    estimates: np.ndarray,
+    steps: tuple[float, ...],
+    floor: float,
+) -> None:
+    """Record in ``worst`` the worst point of ``wing`` for ``name``: the best step's error beyond the spread."""
+    reference = reference_magnitude(name, input_value(name, wing), len(wing.condition))
+    errors = np.array([_error(analytic, estimate, reference, floor) for estimate in estimates])
+    best_step = np.argmin(errors, axis=0)
+    best = _beyond_uncertainty(analytic, estimates, best_step, reference, floor)
+    index = int(np.argmax(best))
+    if name not in worst or best[index] > worst[name][0]:
+        worst[name] = (
+            float(best[index]),
+            _where(wing, wing.condition, index),
+            float(analytic[index]),
+            float(estimates[best_step[index], index]),
+            float(steps[best_step[index]]),
+        )
+
+
+def _verdict(
+    model: type[AerodynamicLoads], wings: list[PanelWing], workspace: object, worst: _Worst, what: str
+) -> Measurement:
+    """Fail naming every name beyond the tolerance, or return the worst error as the measurement."""
+    wrong = [
+        f"{what} {name} is off by {error:.2g} at {where}: analytic {analytic:.6g}, finite difference "
+        f"{estimate:.6g} (best relative step {step:g})"
+        for name, (error, where, analytic, estimate, step) in worst.items()
+        if error > GRADIENT_RTOL
+    ]
+    if wrong:
+        _fail(model, wings, workspace, f"{'; '.join(wrong)} (tolerance {GRADIENT_RTOL:g})")
+    name, (error, where, *_) = max(worst.items(), key=lambda item: item[1][0])
+    each = ", ".join(f"{other} {found[0]:.1e}" for other, found in worst.items())
+    return Measurement(error, GRADIENT_RTOL, f"{what} {name} at {where}; by name: {each}")
 
 
 def _panel(model: type[AerodynamicLoads], wings: list[PanelWing]) -> list[PanelWing]:
@@ -195,36 +268,59 @@ def check_moment_gradient_accuracy(model: type[AerodynamicLoads]) -> Measurement
     """
     declared = [name for name in CHECKED_NAMES if name in _declared(model)]
     workspace = model.new_workspace()
-    worst: dict[str, tuple[float, str, float, float, float]] = {}
+    worst: _Worst = {}
     for wing in _panel(model, list(envelope_wings(model))):
         cm, gradients = _base(model, wing, workspace)
-        points = wing.condition
         for name in declared:
-            reference = reference_magnitude(name, input_value(name, wing), len(points))
             estimates = np.array([moment_difference(model, wing, name, step, cm, workspace) for step in RELATIVE_STEPS])
-            errors = np.array([_error(gradients[name], estimate, reference) for estimate in estimates])
-            best_step = np.argmin(errors, axis=0)
-            best = _beyond_uncertainty(gradients[name], estimates, best_step, reference)
-            index = int(np.argmax(best))
-            if name not in worst or best[index] > worst[name][0]:
-                worst[name] = (
-                    float(best[index]),
-                    _where(wing, points, index),
-                    float(gradients[name][index]),
-                    float(estimates[best_step[index], index]),
-                    float(RELATIVE_STEPS[best_step[index]]),
-                )
-    wrong = [
-        f"d Cm/d {name} is off by {error:.2g} at {where}: analytic {analytic:.6g}, finite difference "
-        f"{estimate:.6g} (best relative step {step:g})"
-        for name, (error, where, analytic, estimate, step) in worst.items()
-        if error > GRADIENT_RTOL
+            _judge(worst, name, wing, gradients[name], estimates, RELATIVE_STEPS, CM_FLOOR)
+    return _verdict(model, list(envelope_wings(model)), workspace, worst, "d Cm/d")
+
+
+def _lift_slope_of_moment(built: AerodynamicLoads, wing: PanelWing) -> np.ndarray:
+    """Return dCm/dCL at every point of ``wing`` by a central difference of Cm in CL (values only)."""
+    condition = wing.condition
+    step = LIFT_STEP * np.maximum(np.abs(condition.CL), NAME_SCALES["CL"])
+    above, below = condition.CL + step, condition.CL - step
+    moments = [
+        np.array(coefficients_of(built, condition.replace(CL=lift), wing.planform).Cm, dtype=float)
+        for lift in (above, below)
     ]
-    if wrong:
-        _fail(model, list(envelope_wings(model)), workspace, f"{'; '.join(wrong)} (tolerance {GRADIENT_RTOL:g})")
-    name, (error, where, *_) = max(worst.items(), key=lambda item: item[1][0])
-    each = ", ".join(f"{other} {found[0]:.1e}" for other, found in worst.items())
-    return Measurement(error, GRADIENT_RTOL, f"d Cm/d {name} at {where}; by name: {each}")
+    return (moments[0] - moments[1]) / (above - below)
+
+
+def check_moment_slope_gradients(model: type[AerodynamicLoads]) -> Measurement:
+    """``moment_slope_gradients``, where offered, returns the declared names and differentiates dCm/dCL.
+
+    Each d(dCm/dCL)/d(name) is compared with a difference of the slope, itself a central
+    difference of Cm in CL at each outer point, at the better of :data:`SLOPE_STEPS`, beyond the
+    differences' own spread, on the first wings of the panel the envelope admits.
+    """
+    declared = _declared(model)
+    refused = moment_slope_problem(model)
+    if refused is not None:
+        raise CheckSkipped(f"{refused}: a valid model, which a static-margin constraint refuses")
+    checked = [name for name in CHECKED_NAMES if name in declared]
+    workspace = model.new_workspace()
+    worst: _Worst = {}
+    wings = _panel(model, list(envelope_wings(model)))[:2]
+    for wing in wings:
+        built = build_wing(model, wing, workspace)
+        slope = _lift_slope_of_moment(built, wing)
+        result = built.moment_slope_gradients(wing.condition, wing.planform)
+        problem = moment_gradients_problem(result, model, wing.condition, method="moment_slope_gradients")
+        if problem:
+            raise AssertionError(f"on wing {wing.label}: {problem}")
+        gradients = {name: np.asarray(value, dtype=float) for name, value in result.items()}
+        for name in checked:
+            estimates = np.array(
+                [
+                    finite_difference(model, wing, name, step, slope, workspace, quantity=_lift_slope_of_moment)
+                    for step in SLOPE_STEPS
+                ]
+            )
+            _judge(worst, name, wing, gradients[name], estimates, SLOPE_STEPS, SLOPE_FLOOR)
+    return _verdict(model, wings, workspace, worst, "d(dCm/dCL)/d")
 
 
 def check_moment_sparsity(model: type[AerodynamicLoads]) -> None:

@@ -41,6 +41,7 @@ __all__ = [
     "checked_envelope",
     "dynamic_pressure",
     "envelope_wings",
+    "evaluable_envelope",
     "own_panel",
     "panel_condition",
     "panel_wings",
@@ -209,6 +210,27 @@ def checked_envelope(model: type[AerodynamicLoads] | None) -> dict[str, tuple[fl
         envelopes.append({name: (float(low), float(high)) for name, (low, high) in dict(envelope).items()})
     shared = set.intersection(*(set(envelope) for envelope in envelopes)) if envelopes else set()
     return {name: (min(e[name][0] for e in envelopes), max(e[name][1] for e in envelopes)) for name in sorted(shared)}
+
+
+def evaluable_envelope(model: type[AerodynamicLoads] | None) -> dict[str, tuple[float, float]]:
+    """Return where every part of ``model`` may be evaluated: each bound any part sets, the tightest.
+
+    The same as :func:`checked_envelope` for a single model. For a buildup it is the
+    intersection where that is the union: a buildup's parts are checked wherever one of them
+    claims validity, but a finite difference there must not step where a part refuses (the
+    lattice's last Mach sample under a wave-drag part that bounds no Mach).
+    """
+    if model is None:
+        return {}
+    if not (isinstance(model, type) and issubclass(model, CompositeLoads)):
+        return checked_envelope(model)
+    checked_envelope(model)  # a part's malformed envelope: skipped with its reason
+    tightest: dict[str, tuple[float, float]] = {}
+    for part in model.parts():
+        for name, (low, high) in dict(getattr(part, "ENVELOPE", {})).items():
+            before = tightest.get(name, (-np.inf, np.inf))
+            tightest[name] = (max(before[0], float(low)), min(before[1], float(high)))
+    return dict(sorted(tightest.items()))
 
 
 def _inside(wing: PanelWing, envelope: Mapping[str, Any]) -> PanelWing | None:

@@ -39,6 +39,7 @@ from cdadt.conformance.moment_checks import (
     check_moment_gradient_accuracy,
     check_moment_gradient_keys,
     check_moment_points_independent,
+    check_moment_slope_gradients,
     check_moment_sparsity,
 )
 from cdadt.conformance.mutation_checks import check_input_mutation
@@ -97,6 +98,7 @@ def all_checks() -> Iterator[Check]:
     yield check_sparsity
     yield check_moment_gradient_keys
     yield check_moment_gradient_accuracy
+    yield check_moment_slope_gradients
     yield check_moment_sparsity
     yield check_moment_points_independent
     yield check_composition
@@ -117,6 +119,7 @@ INTRODUCED: Mapping[str, tuple[int, int]] = MappingProxyType(
         "moment_depends_on": (1, 1),
         "moment_gradient_keys": (1, 1),
         "moment_gradient_accuracy": (1, 1),
+        "moment_slope_gradients": (1, 1),
         "moment_sparsity": (1, 1),
         "moment_points_independent": (1, 1),
     }
