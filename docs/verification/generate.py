@@ -3,6 +3,7 @@
     python docs/verification/generate.py            # everything, into docs/verification/_generated/
     python docs/verification/generate.py --quick    # no missions, coarse studies (CI smoke test)
     python docs/verification/generate.py --jobs 1   # one section at a time (default: one per core)
+    python docs/verification/generate.py --only mesh  # that section alone (repeatable), provenance untouched
 
 Run it before ``sphinx-build``: the page includes what this writes. Every number on the page
 comes from here; nothing is pasted. The sections (in ``verification_missions.py``,
@@ -203,6 +204,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         default=len(os.sched_getaffinity(0)),
         help="sections run at once, each in a process of its own (default: the cores available)",
     )
+    parser.add_argument(
+        "--only",
+        action="append",
+        choices=[name for name in SECTIONS if name != "provenance"],
+        metavar="SECTION",
+        help="run this section alone (repeatable; with --quick too); the provenance is not rewritten",
+    )
     args = parser.parse_args(argv)
     if args.jobs < 1:
         parser.error(f"--jobs must be at least 1, got {args.jobs}")
@@ -210,7 +218,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     context = Context(output=args.output, quick=args.quick, written=[], timings={})
     # The sections are independent (none reads another's files); provenance, which reports the
     # others' times, runs last in this process.
-    chosen = [name for name in SECTIONS if (not args.quick or name in QUICK_SECTIONS) and name != "provenance"]
+    if args.only:
+        chosen = [name for name in SECTIONS if name in args.only]
+    else:
+        chosen = [name for name in SECTIONS if (not args.quick or name in QUICK_SECTIONS) and name != "provenance"]
     order = {name: number for number, name in enumerate(chosen, start=1)}
 
     def done(name: str, written: list[Path], seconds: float) -> None:
@@ -239,7 +250,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             for future in as_completed(futures):
                 done(futures[future], *future.result())
     context.timings = {name: context.timings[name] for name in chosen}  # the page lists them in section order
-    if "provenance" in SECTIONS and (not args.quick or "provenance" in QUICK_SECTIONS):
+    if not args.only and (not args.quick or "provenance" in QUICK_SECTIONS):
         context.section = "provenance"
         section_provenance(context, jobs=args.jobs)
     for path in context.written:
