@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+from pathlib import Path
 
 import numpy as np
 from verification_common import (
@@ -187,20 +188,22 @@ def section_buildup_mission(context: Context) -> None:
 # --------------------------------------------------------------------------- optimize
 
 
-def optimize_wing(model_name: str):
+def optimize_wing(model_name: str, path: Path | None = None):
+    """Run the optimization case ``path`` (default the shipped ``b738_wing``) with ``model_name``."""
     from cdadt.adapter.drivers.optimize import OptimizationStudy
     from cdadt.cases import optimize_case_path
 
-    say(f"optimizing the b738_wing with {model_name} ...")
+    path = path or optimize_case_path()
+    say(f"optimizing the {path.stem} with {model_name} ...")
     study = OptimizationStudy(
-        load_case(optimize_case_path(), model=model_name),
+        load_case(path, model=model_name),
         progress=lambda line: say(f"  {line}"),
         on_evaluation=lambda evaluation: say(f"  evaluation {evaluation.number}: {evaluation.objective:,.3f}"),
     )
     with contextlib.redirect_stdout(io.StringIO()):
         result = study.optimize()
     if not result.success:
-        raise SystemExit(f"the b738_wing optimization with {model_name} did not converge: {result.message}")
+        raise SystemExit(f"the {path.stem} optimization with {model_name} did not converge: {result.message}")
     if hasattr(study.workspace, "close"):
         study.workspace.close()  # type: ignore[union-attr]
     return result
