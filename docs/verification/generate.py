@@ -7,7 +7,7 @@
 
 Run it before ``sphinx-build``: the page includes what this writes. Every number on the page
 comes from here; nothing is pasted. The sections (in ``verification_missions.py``,
-``verification_models.py`` and ``verification_wave.py`` beside this script, their shared
+``verification_models.py``, ``verification_wave.py`` and ``verification_trim.py`` beside this script, their shared
 constants and helpers in ``verification_common.py``):
 
 parity
@@ -36,6 +36,11 @@ buildup_mission
 optimize
     The shipped ``b738_wing`` optimization with ``parabolic_polar`` and with ``vortex_lattice``:
     optimum, constraints, counts and the planforms overlaid.
+trim
+    Trimmed flight: ``vortex_lattice``'s aerodynamic centre against AVL's own neutral point of the
+    wing; the trimmed B738's block-fuel totals against central differences; trimmed against
+    untrimmed missions of the polar, the lattice and the buildup; and the ``b738_wing`` optimum
+    with the lattice beside the trimmed ``b738_trim_wing`` one.
 """
 
 from __future__ import annotations
@@ -69,6 +74,7 @@ from verification_models import (
     section_polars,
     section_step_study,
 )
+from verification_trim import section_trim
 from verification_wave import section_drag_rise, section_korn_oas
 
 __all__ = ["OUTPUTS", "QUICK_SECTIONS", "SECTIONS", "SHIPPED_MODELS", "Context", "main"]
@@ -159,12 +165,13 @@ SECTIONS: dict[str, Callable[[Context], None]] = {
     "drag_rise": section_drag_rise,
     "buildup_mission": section_buildup_mission,
     "optimize": section_optimize,
+    "trim": section_trim,
     "provenance": section_provenance,
     "conformance": section_conformance,
 }
 
 
-LONGEST_FIRST = ("parity", "conformance", "optimize", "gradients", "buildup_mission", "mesh", "step_study")
+LONGEST_FIRST = ("parity", "conformance", "trim", "optimize", "gradients", "buildup_mission", "mesh", "step_study")
 """The slowest sections, slowest first (the timings on the page): a parallel run starts them first."""
 
 

@@ -66,6 +66,14 @@ OUTPUTS: dict[str, tuple[str, ...]] = {
     "drag_rise": ("drag_rise.png", "drag_rise.csv", "drag_rise.inc"),
     "buildup_mission": ("buildup_mission.csv", "buildup_breakdown.csv", "buildup_mission.inc"),
     "optimize": ("optimize.csv", "optimize.png", "optimize.inc"),
+    "trim": (
+        "trim_centre.csv",
+        "trim_totals.csv",
+        "trim_missions.csv",
+        "trim_optimize.csv",
+        "trim.inc",
+        "trim_optimize.inc",
+    ),
     "provenance": ("provenance.inc",),
     "conformance": ("conformance_coverage.csv", "conformance_evaluations.csv", "conformance.inc"),
 }
