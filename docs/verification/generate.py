@@ -3,12 +3,12 @@
     python docs/verification/generate.py            # everything, into docs/verification/_generated/
     python docs/verification/generate.py --quick    # no missions, coarse studies (CI smoke test)
     python docs/verification/generate.py --jobs 1   # one section at a time (default: one per core)
-    python docs/verification/generate.py --only mesh  # that section alone (repeatable), provenance untouched
+    python docs/verification/generate.py --only mesh trim  # those sections alone, provenance untouched
 
 Run it before ``sphinx-build``: the page includes what this writes. Every number on the page
 comes from here; nothing is pasted. The sections (in ``verification_missions.py``,
-``verification_models.py``, ``verification_wave.py`` and ``verification_trim.py`` beside this script, their shared
-constants and helpers in ``verification_common.py``):
+``verification_models.py``, ``verification_wave.py`` and ``verification_trim.py`` beside this
+script, their shared constants and helpers in ``verification_common.py``):
 
 parity
     OpenConcept's ``B738_sizing`` example and the cdadt study of the shipped B738 case with
@@ -213,10 +213,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     parser.add_argument(
         "--only",
-        action="append",
+        nargs="+",
         choices=[name for name in SECTIONS if name != "provenance"],
         metavar="SECTION",
-        help="run this section alone (repeatable; with --quick too); the provenance is not rewritten",
+        help="run only these sections (also those --quick skips); provenance.inc is not rewritten",
     )
     args = parser.parse_args(argv)
     if args.jobs < 1:

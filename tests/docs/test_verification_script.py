@@ -124,10 +124,11 @@ def test_one_section_run_alone_writes_its_declared_files(generate, tmp_path):
     assert all(path.stat().st_size > 0 for path in written) and seconds >= 0.0
 
 
-def test_only_runs_the_chosen_section_and_leaves_the_provenance_alone(generate, tmp_path, capsys):
-    assert generate.main(["--quick", "--only", "korn_oas", "--jobs", "1", "--output", str(tmp_path)]) == 0
-    assert sorted(path.name for path in tmp_path.iterdir()) == sorted(generate.OUTPUTS["korn_oas"])
-    assert "section 1/1: korn_oas done" in capsys.readouterr().err
+def test_only_runs_the_chosen_sections_and_leaves_the_provenance_alone(generate, tmp_path, capsys):
+    assert generate.main(["--quick", "--only", "korn_oas", "polars", "--jobs", "1", "--output", str(tmp_path)]) == 0
+    expected = generate.OUTPUTS["polars"] + generate.OUTPUTS["korn_oas"]
+    assert sorted(path.name for path in tmp_path.iterdir()) == sorted(expected)
+    assert "section 2/2: korn_oas done" in capsys.readouterr().err
 
 
 def test_an_unknown_section_is_refused(generate, capsys):
