@@ -3,11 +3,12 @@
     python docs/verification/generate.py            # everything, into docs/verification/_generated/
     python docs/verification/generate.py --quick    # no missions, coarse studies (CI smoke test)
     python docs/verification/generate.py --jobs 1   # one section at a time (default: one per core)
+    python docs/verification/generate.py --only mesh trim  # those sections alone, provenance untouched
 
 Run it before ``sphinx-build``: the page includes what this writes. Every number on the page
 comes from here; nothing is pasted. The sections (in ``verification_missions.py``,
-``verification_models.py`` and ``verification_wave.py`` beside this script, their shared
-constants and helpers in ``verification_common.py``):
+``verification_models.py``, ``verification_wave.py`` and ``verification_trim.py`` beside this
+script, their shared constants and helpers in ``verification_common.py``):
 
 parity
     OpenConcept's ``B738_sizing`` example and the cdadt study of the shipped B738 case with
@@ -35,6 +36,11 @@ buildup_mission
 optimize
     The shipped ``b738_wing`` optimization with ``parabolic_polar`` and with ``vortex_lattice``:
     optimum, constraints, counts and the planforms overlaid.
+trim
+    Trimmed flight: ``vortex_lattice``'s aerodynamic centre against AVL's own neutral point of the
+    wing; the trimmed B738's block-fuel totals against central differences; trimmed against
+    untrimmed missions of the polar, the lattice and the buildup; and the ``b738_wing`` optimum
+    with the lattice beside the trimmed ``b738_trim_wing`` one.
 """
 
 from __future__ import annotations
@@ -68,6 +74,7 @@ from verification_models import (
     section_polars,
     section_step_study,
 )
+from verification_trim import section_trim
 from verification_wave import section_drag_rise, section_korn_oas
 
 __all__ = ["OUTPUTS", "QUICK_SECTIONS", "SECTIONS", "SHIPPED_MODELS", "Context", "main"]
@@ -158,12 +165,13 @@ SECTIONS: dict[str, Callable[[Context], None]] = {
     "drag_rise": section_drag_rise,
     "buildup_mission": section_buildup_mission,
     "optimize": section_optimize,
+    "trim": section_trim,
     "provenance": section_provenance,
     "conformance": section_conformance,
 }
 
 
-LONGEST_FIRST = ("parity", "conformance", "optimize", "gradients", "buildup_mission", "mesh", "step_study")
+LONGEST_FIRST = ("parity", "conformance", "trim", "optimize", "gradients", "buildup_mission", "mesh", "step_study")
 """The slowest sections, slowest first (the timings on the page): a parallel run starts them first."""
 
 
@@ -203,6 +211,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         default=len(os.sched_getaffinity(0)),
         help="sections run at once, each in a process of its own (default: the cores available)",
     )
+    parser.add_argument(
+        "--only",
+        nargs="+",
+        choices=[name for name in SECTIONS if name != "provenance"],
+        metavar="SECTION",
+        help="run only these sections (also those --quick skips); provenance.inc is not rewritten",
+    )
     args = parser.parse_args(argv)
     if args.jobs < 1:
         parser.error(f"--jobs must be at least 1, got {args.jobs}")
@@ -210,7 +225,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     context = Context(output=args.output, quick=args.quick, written=[], timings={})
     # The sections are independent (none reads another's files); provenance, which reports the
     # others' times, runs last in this process.
-    chosen = [name for name in SECTIONS if (not args.quick or name in QUICK_SECTIONS) and name != "provenance"]
+    if args.only:
+        chosen = [name for name in SECTIONS if name in args.only]
+    else:
+        chosen = [name for name in SECTIONS if (not args.quick or name in QUICK_SECTIONS) and name != "provenance"]
     order = {name: number for number, name in enumerate(chosen, start=1)}
 
     def done(name: str, written: list[Path], seconds: float) -> None:
@@ -239,7 +257,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             for future in as_completed(futures):
                 done(futures[future], *future.result())
     context.timings = {name: context.timings[name] for name in chosen}  # the page lists them in section order
-    if "provenance" in SECTIONS and (not args.quick or "provenance" in QUICK_SECTIONS):
+    if not args.only and (not args.quick or "provenance" in QUICK_SECTIONS):
         context.section = "provenance"
         section_provenance(context, jobs=args.jobs)
     for path in context.written:
