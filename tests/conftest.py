@@ -69,74 +69,27 @@ PLANFORM_INPUTS = ("ac|geom|wing|S_ref", "ac|geom|wing|AR", "ac|geom|wing|c4swee
 """The wing inputs whose block-fuel totals the mission tests compare with finite differences."""
 
 
-FD_NOISE = 1e-13
-"""Relative noise of a converged mission's block fuel between neighbouring solves.
-
-A central difference of step h carries an error of about FD_NOISE * |f| / h on top of its h²
-truncation. Measured on the B738 (polar, 11 nodes): d(block fuel)/dS_ref = 0.0112 kg/m², a
-near-zero derivative, converges as h² to the analytic value down to a floor of 3e-5 to 5e-5 of
-itself at h/S = 1e-5 (h/S 1e-2: 0.45, 1e-3: 4.5e-3, 1e-4: 8.3e-5), i.e. 4e-14 to 9e-14 of block
-fuel. A derivative is judged against that floor, not against a fixed fraction of itself.
-"""
-
-
-def fd_relative_error(analytic, fd, value, step, rtol=1e-5, scale=None):
-    """Return the error of ``analytic`` against ``fd`` relative to ``|fd|``, the difference's noise allowed for.
-
-    ``value`` is the differenced function's value, ``step`` the absolute step and ``rtol`` the
-    tolerance the result is compared with. The result is below ``rtol`` exactly when
-    ``|analytic - fd| <= rtol |fd| + FD_NOISE |value| / step``: where the noise floor is negligible
-    it is the plain relative error; a derivative near zero is judged against the accuracy its
-    central difference can have. ``scale``, if given, replaces ``|fd|`` (an entry's largest
-    derivative, for a vector whose other entries are near zero by nature).
-    """
-    import numpy as np
-
-    floor = FD_NOISE * np.max(np.abs(value)) / step
-    reference = np.abs(fd) if scale is None else scale
-    return float(np.max(np.abs(analytic - fd) / (reference + floor / rtol)))
-
-
-TOTALS_STEP = 1e-5
-"""The relative step of the block-fuel totals check."""
-
-
 @pytest.fixture(scope="session")
 def block_fuel_totals():
     """Return ``totals(problem, wrt=PLANFORM_INPUTS) -> (check_totals data, {input: worst relative error})``.
 
-    Block fuel against the planform inputs, analytic against central differences (relative step
-    ``TOTALS_STEP``) of the converged mission, errors by :func:`fd_relative_error`: one definition
-    for every model's mission test.
+    Block fuel against the planform inputs, analytic against central differences of the
+    converged mission (:func:`cdadt.adapter.totals_check.block_fuel_totals`): one definition for
+    every model's mission test and the verification report.
     """
-    import numpy as np
-
-    from cdadt.adapter.mission.analysis import BLOCK_FUEL
+    from cdadt.adapter.totals_check import block_fuel_totals as totals_of
 
     def totals(problem, wrt=PLANFORM_INPUTS):
-        data = problem.check_totals(
-            of=[BLOCK_FUEL],
-            wrt=list(wrt),
-            method="fd",
-            form="central",
-            step=TOTALS_STEP,
-            step_calc="rel",
-            out_stream=None,
-        )
-        fuel = problem.get_val(BLOCK_FUEL)
-        errors = {}
-        for (_, name), entry in data.items():
-            analytic = entry["J_fwd"] if "J_fwd" in entry else entry["J_rev"]
-            step = TOTALS_STEP * float(np.max(np.abs(problem.get_val(name))))
-            errors[name] = fd_relative_error(analytic, entry["J_fd"], fuel, step)
-        return data, errors
+        return totals_of(problem, wrt)
 
     return totals
 
 
 @pytest.fixture(scope="session")
 def fd_error():
-    """Return :func:`fd_relative_error`, for tests that difference other outputs than block fuel."""
+    """Return :func:`cdadt.adapter.totals_check.fd_relative_error`, for tests that difference other outputs."""
+    from cdadt.adapter.totals_check import fd_relative_error
+
     return fd_relative_error
 
 

@@ -33,13 +33,6 @@ TOTALS_INPUTS = (
 )
 """The wing's planform and the CG: the inputs of the trimmed block-fuel totals table."""
 
-TOTALS_STEP = 1e-5
-FD_NOISE = 1e-13
-TOTALS_RTOL = 1e-5
-"""Relative central-difference step, the relative noise of a converged mission's block fuel between
-neighbouring solves, and the tolerance the noise is weighed against (the mission tests' definitions,
-``tests/conftest.py``)."""
-
 CAMBERED_POLAR = {"name": "parabolic_polar", "cm0": -0.02, "x_ac": 0.34}
 """The polar given a moment: a nose-down zero-lift moment and its aerodynamic centre aft of the quarter chord."""
 
@@ -60,21 +53,11 @@ def _avl_neutral_points(planform: Any, mach: float, lifts: Sequence[float], dens
     In metres aft of the root's leading edge, AVL's reference point, solved by a solver of its own
     so that each CL constraint stays on it.
     """
-    from cdadt_openavl.lattice import HalfWing, LatticeEngine
-    from cdadt_openavl.loads import lattice_inputs
+    from cdadt_openavl.lattice import HalfWing, neutral_points
+    from cdadt_openavl.workspace import lattice_inputs
 
     wing = HalfWing(**lattice_inputs(planform.area, planform.aspect_ratio, planform.sweep, planform.taper))
-    reference = LatticeEngine(cache_size=0)
-    try:
-        with reference._session(wing, mach, *density) as slot:
-            found = []
-            for cl in lifts:
-                slot.solver.set_constraint("alpha", "CL", cl)
-                slot.solver.execute_run()
-                found.append(slot.solver.get_stab_derivs()["neutral point"])
-    finally:
-        reference.close()
-    return np.array(found)
+    return neutral_points(wing, mach, lifts, *density)
 
 
 def aerodynamic_centre_rows() -> tuple[list[tuple[str, ...]], float]:
@@ -110,7 +93,7 @@ def aerodynamic_centre_rows() -> tuple[list[tuple[str, ...]], float]:
 def trimmed_totals_rows() -> tuple[list[tuple[str, ...]], float]:
     """Return the rows of the trimmed block-fuel totals table and the largest error (noise allowed for)."""
     from cdadt.adapter import Study
-    from cdadt.adapter.mission.analysis import BLOCK_FUEL
+    from cdadt.adapter.totals_check import block_fuel_totals
 
     say(f"flying b738_trim at {TOTALS_NODES} nodes and differencing its block fuel ...")
     study = Study(load_case(_case_path("b738_trim.toml"), settings=[f"mission.num_nodes={TOTALS_NODES}"]))
@@ -118,23 +101,12 @@ def trimmed_totals_rows() -> tuple[list[tuple[str, ...]], float]:
     if not result.converged:
         raise SystemExit(f"the trimmed mission did not converge: {result.message}")
     problem = study.problem
-    data = problem.check_totals(
-        of=[BLOCK_FUEL],
-        wrt=list(TOTALS_INPUTS),
-        method="fd",
-        form="central",
-        step=TOTALS_STEP,
-        step_calc="rel",
-        out_stream=None,
-    )
-    fuel = float(np.max(np.abs(problem.get_val(BLOCK_FUEL, units="kg"))))
+    data, errors = block_fuel_totals(problem, TOTALS_INPUTS)
     rows, worst = [], 0.0
     for (_, name), entry in data.items():
         analytic = float(np.ravel(entry["J_fwd"] if "J_fwd" in entry else entry["J_rev"])[0])
         difference = float(np.ravel(entry["J_fd"])[0])
-        step = TOTALS_STEP * float(np.max(np.abs(problem.get_val(name))))
-        floor = FD_NOISE * fuel / step  # the central difference's own noise (see tests/conftest.py)
-        error = abs(analytic - difference) / (abs(difference) + floor / TOTALS_RTOL)
+        error = errors[name]
         worst = max(worst, error)
         # the units of the input's source, which check_totals differentiates in
         source = problem.model.get_io_metadata(iotypes=("output",), includes=[name], metadata_keys=["units"])
@@ -327,6 +299,8 @@ def section_trim(context: Context) -> None:
         ("Quantity", "Band or limit", optimize_case_path().stem, "b738_trim_wing"),
         optimum_rows(untrimmed, trimmed),
     )
+    from cdadt.adapter.totals_check import TOTALS_STEP
+
     write_text(
         context.path("trim.inc"),
         [

@@ -7,7 +7,7 @@ import pytest
 from cdadt.models import FlightCondition, TrapezoidalPlanform
 from cdadt.models.section_moment import wing_zero_lift_moment
 from cdadt_openavl import OpenAVLLoads
-from cdadt_openavl.lattice import HalfWing, LatticeEngine
+from cdadt_openavl.lattice import HalfWing, neutral_points
 from cdadt_openavl.lattice.moment import SINE_EDGE, moment_at_lift
 from cdadt_openavl.workspace import lattice_inputs
 
@@ -41,18 +41,7 @@ def test_the_near_field_moment_polar_is_exact_at_other_angles(engine, numbers, m
 
 def _avl_neutral_points(numbers, mach, lifts):
     """AVL's own neutral point of the wing alone (optvl's stability derivatives), trimmed to each CL."""
-    wing = HalfWing(**lattice_inputs(*numbers))
-    reference = LatticeEngine(cache_size=0)  # its own solver: a CL constraint stays on it
-    try:
-        with reference._session(wing, mach, 6, 20) as slot:
-            found = []
-            for cl in lifts:
-                slot.solver.set_constraint("alpha", "CL", cl)
-                slot.solver.execute_run()
-                found.append(slot.solver.get_stab_derivs()["neutral point"])
-    finally:
-        reference.close()
-    return np.array(found)
+    return neutral_points(HalfWing(**lattice_inputs(*numbers)), mach, lifts, 6, 20)
 
 
 @pytest.mark.parametrize("mach", [0.0, 0.78])

@@ -24,6 +24,8 @@ One module per job:
 * :mod:`~cdadt_openavl.lattice.mach` - :func:`mach_weights`, :func:`interpolate`: the
   polynomial in beta = sqrt(1 - M^2) between Mach samples, and :func:`chebyshev_samples`
   to place them.
+* :mod:`~cdadt_openavl.lattice.stability` - :func:`neutral_points`: AVL's own neutral point at a
+  lift coefficient, the reference of the loads model's aerodynamic centre.
 * :class:`LatticeError`, :class:`LatticeInputError` - the only exceptions raised on purpose.
 """
 
@@ -41,6 +43,7 @@ from .inputs import (
 )
 from .mach import chebyshev_samples, interpolate, lebesgue_constant, mach_weights
 from .polar import OUTPUT_NAMES, Polar
+from .stability import neutral_points
 
 __all__ = [
     "DEFAULT_ALPHAS_DEG",
@@ -60,4 +63,5 @@ __all__ = [
     "interpolate",
     "lebesgue_constant",
     "mach_weights",
+    "neutral_points",
 ]
