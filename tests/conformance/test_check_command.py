@@ -89,8 +89,10 @@ def test_check_parabolic_polar_json_passes_with_the_documented_shape():
         }  # fmt: skip
         assert check["status"] == "passed" and isinstance(check["seconds"], float)
     measured = {check["check"]: check for check in model["checks"] if check["tolerance"] is not None}
-    assert set(measured) == {"gradient_accuracy", "moment_gradient_accuracy", "adapter_partials", "between_samples"}
-    for name in ("gradient_accuracy", "moment_gradient_accuracy", "adapter_partials"):
+    assert set(measured) == {
+        "gradient_accuracy", "moment_gradient_accuracy", "moment_slope_gradients", "adapter_partials", "between_samples"
+    }  # fmt: skip
+    for name in ("gradient_accuracy", "moment_gradient_accuracy", "moment_slope_gradients", "adapter_partials"):
         assert 0.0 <= measured[name]["worst_error"] < measured[name]["tolerance"] == 1e-5
     assert 0.0 <= measured["between_samples"]["worst_error"] < measured["between_samples"]["tolerance"] == 1.0
     # The flown envelope, covered; each check's evaluations counted.

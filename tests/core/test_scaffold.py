@@ -165,15 +165,17 @@ def test_check_passes_in_the_venv(installed_scaffold):
     (model,) = document["models"]
     assert (model["model"], model["distribution"], model["passed"]) == (MODEL, DISTRIBUTION, True)
     statuses = {check["check"]: check["status"] for check in model["checks"]}
+    # A camber moment that does not change with lift has no moment slope to differentiate.
+    assert statuses.pop("moment_slope_gradients") == "skipped"
     assert set(statuses.values()) == {"passed"}, statuses
-    assert document["checks_run"] == len(statuses) == len(check_ids())
+    assert document["checks_run"] == len(statuses) + 1 == len(check_ids())
 
 
 def test_generated_tests_pass_under_pytest(installed_scaffold):
     python, directory = installed_scaffold
     out = run(python, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-W", "error", "tests", cwd=directory)
     assert out.returncode == 0, out.stdout + out.stderr
-    assert f"{len(check_ids())} passed" in out.stdout
+    assert f"{len(check_ids()) - 1} passed, 1 skipped" in out.stdout  # the moment slope's check: see above
 
 
 @pytest.mark.parametrize("name", ["polar", "openavl", "Polar", "polar_"])
