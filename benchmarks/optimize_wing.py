@@ -31,6 +31,7 @@ import time
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 os.environ["OPENMDAO_REPORTS"] = "0"  # before OpenMDAO is imported
 
@@ -40,27 +41,24 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from mission_vortex_lattice import VLMDragPolarSizingAnalysis
 
 from cdadt.adapter.drivers.optimize import OptimizationResult, OptimizationStudy
+from cdadt.adapter.solve.study import Study
 from cdadt.cases import load_case, optimize_case_path
 
 TARGETS = (("b", "a", "<=", 1.5), ("c", "b", ">=", 10.0), ("d", "a", ">=", 3.0))
 
 
-class FiniteDifferenceTotals(OptimizationStudy):
-    """(d): the same problem with OpenMDAO's forward-difference totals of the converged mission."""
-
-    def configure(self, problem: om.Problem) -> None:
-        """The shipped configuration, then FD totals."""
-        super().configure(problem)
-        problem.model.approx_totals(method="fd")
+def finite_difference_totals(problem: om.Problem) -> None:
+    """(d): OpenMDAO's forward-difference totals of the converged mission instead of the analytic ones."""
+    problem.model.approx_totals(method="fd")
 
 
-class VLMDragPolarStudy(OptimizationStudy):
+class VLMDragPolarStudy(Study):
     """(c): the same problem and mission with OpenConcept's VLMDragPolar as the drag."""
 
-    def setup(self) -> om.Problem:
-        """The study's setup with VLMDragPolar's aircraft; Newton as in the case."""
+    def build_problem(self, model: Any, workspace: object) -> om.Problem:
+        """VLMDragPolar's aircraft in the sizing mission; Newton as in the case."""
         mission, solver = self.case.mission, self.case.solver
-        self._progress("setting up the mission: VLMDragPolar")
+        self.progress("setting up the mission: VLMDragPolar")
         problem = om.Problem(
             VLMDragPolarSizingAnalysis(
                 num_nodes=mission.num_nodes, loads_model=None, aircraft=self.case.aircraft_inputs()
@@ -76,9 +74,6 @@ class VLMDragPolarStudy(OptimizationStudy):
         newton.options["err_on_non_converge"] = False
         newton.linesearch = om.BoundsEnforceLS(print_bound_enforce=False)
         problem.model.linear_solver = om.DirectSolver()
-        self.configure(problem)
-        problem.setup()
-        self.problem = problem
         return problem
 
 
@@ -94,14 +89,18 @@ def fly(label: str, maxiter: int | None) -> Run:
     settings = [] if maxiter is None else [f"optimize.driver.maxiter={maxiter}"]
     model = "vortex_lattice" if label == "b" else "parabolic_polar"
     case = load_case(optimize_case_path(), model=model, settings=settings)
-    study_class = {"a": OptimizationStudy, "b": OptimizationStudy, "c": VLMDragPolarStudy, "d": FiniteDifferenceTotals}
     stages: list[float] = []
 
     def progress(line: str) -> None:
         if line.startswith("optimizing"):
             stages.append(time.perf_counter())
 
-    study = study_class[label](case, progress=progress)
+    study = OptimizationStudy(
+        case,
+        progress=progress,
+        configure=finite_difference_totals if label == "d" else None,
+        study=VLMDragPolarStudy if label == "c" else Study,
+    )
     start = time.perf_counter()
     with contextlib.redirect_stdout(io.StringIO()):
         result = study.optimize()

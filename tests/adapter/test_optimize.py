@@ -287,3 +287,24 @@ def test_a_buildup_is_optimized_by_the_driver_of_its_own_problem(tmp_path):
     assert result.iterations >= 1 and result.mission_evaluations >= 2
     cases = om.CaseReader(str(record)).get_cases("driver", recurse=False)
     assert len(cases) == result.mission_evaluations
+
+
+def test_a_further_configure_step_and_another_study_class_reach_the_problem_the_driver_runs():
+    from cdadt.adapter.solve.study import Study
+
+    built, configured = [], []
+
+    class CountingStudy(Study):
+        def build_problem(self, model, workspace):
+            built.append(model.model_name)
+            return super().build_problem(model, workspace)
+
+    def finite_difference_totals(problem):
+        configured.append(problem.driver)  # the optimization's own configuration is in place
+        problem.model.approx_totals(method="fd")
+
+    case = load_case(optimize_case_path(), model="parabolic_polar", settings=["mission.num_nodes=3"])
+    optimization = OptimizationStudy(case, configure=finite_difference_totals, study=CountingStudy)
+    problem = optimization.study.setup()
+    assert isinstance(optimization.study, CountingStudy) and built == ["parabolic_polar"]
+    assert configured == [optimization.driver] and problem.driver is optimization.driver

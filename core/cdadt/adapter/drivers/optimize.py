@@ -53,7 +53,7 @@ from cdadt.adapter.drivers.optimize_result import (
 from cdadt.adapter.drivers.provenance_record import record_provenance
 from cdadt.adapter.openmdao_internals import TOP_LEVEL_SOLVER_NOTE
 from cdadt.adapter.solve.result import StudyResult
-from cdadt.adapter.solve.study import Progress, Study
+from cdadt.adapter.solve.study import Configure, Progress, Study
 from cdadt.cases import Case
 from cdadt.cases.optimize import CONSTRAINTS, OBJECTIVES
 from cdadt.models import AerodynamicLoads
@@ -96,6 +96,13 @@ class OptimizationStudy:
         As for :class:`~cdadt.adapter.solve.study.Study`.
     provenance : mapping, optional
         Written into the record as metadata (see :mod:`cdadt.adapter.drivers.provenance_record`).
+    configure : callable, optional
+        ``configure(problem)``, applied after the optimization's own configuration (design
+        variables, responses, driver) and before the problem is set up: a further change to
+        the problem, such as a benchmark's finite-difference totals.
+    study : type[Study], optional
+        The study class that builds and flies the problem; a subclass may fly another mission
+        (:meth:`~cdadt.adapter.solve.study.Study.build_problem`). Default :class:`Study`.
 
     Raises
     ------
@@ -122,8 +129,11 @@ class OptimizationStudy:
         record: Any = None,
         iprint: int = -1,
         provenance: Mapping[str, Any] | None = None,
+        configure: Configure | None = None,
+        study: type[Study] = Study,
     ) -> None:
-        self.study = Study(case, model=model, configure=self._configure, progress=progress, iprint=iprint)
+        self._extra_configure = configure
+        self.study = study(case, model=model, configure=self._configure, progress=progress, iprint=iprint)
         self.settings = check_optimize(self.study.case, self.study.model)
         self._on_evaluation = on_evaluation
         self._record = record
@@ -164,6 +174,8 @@ class OptimizationStudy:
             record_provenance(problem, self._provenance)
         problem.driver = driver
         self.driver = driver
+        if self._extra_configure is not None:
+            self._extra_configure(problem)
 
     def optimize(self) -> OptimizationResult:
         """Fly the baseline, run the driver and return the :class:`OptimizationResult`.

@@ -191,6 +191,22 @@ class Study:
         ``own`` marks the study's own problem, which ``configure`` is applied to; a helper
         problem (flown only to start the study's) gets the mission and its solvers alone.
         """
+        problem = self.build_problem(model, workspace)
+        if own and self._configure is not None:
+            self._configure(problem)
+        problem.setup()
+        for system in problem.model.system_iter(recurse=True, include_self=True):
+            system.recording_options["options_excludes"] = list(OBJECT_OPTIONS)
+        return problem
+
+    def build_problem(self, model: type[AerodynamicLoads], workspace: object) -> om.Problem:
+        """Return the mission problem of ``model`` with its solvers, not yet set up.
+
+        The case's B738 sizing mission (:class:`~cdadt.adapter.mission.analysis.SizingMissionAnalysis`),
+        Newton with the case's tolerances and a direct linear solver. A subclass may fly another
+        mission (a benchmark flies OpenConcept's own drag model in it); ``configure`` and the
+        setup are applied to what it returns.
+        """
         mission, solver = self.case.mission, self.case.solver
         problem = om.Problem(
             SizingMissionAnalysis(
@@ -215,11 +231,6 @@ class Study:
         # The full bounded step, halved while a loads model refuses it (see solve.linesearch).
         newton.linesearch = BacktrackOnAnalysisError(iprint=-1)
         newton.linesearch.options["print_bound_enforce"] = False
-        if own and self._configure is not None:
-            self._configure(problem)
-        problem.setup()
-        for system in problem.model.system_iter(recurse=True, include_self=True):
-            system.recording_options["options_excludes"] = list(OBJECT_OPTIONS)
         return problem
 
     def run(self) -> StudyResult:
