@@ -27,7 +27,7 @@ from cdadt_openavl.lattice import (
     lebesgue_constant,
     mach_weights,
 )
-from cdadt_openavl.lattice import engine as engine_module
+from cdadt_openavl.lattice import loading as loading_module
 from cdadt_openavl.lattice.mach import slope_mismatch
 
 # --------------------------------------------------------------------------- helpers
@@ -441,14 +441,14 @@ def test_a_stale_link_that_cannot_be_removed_is_reported(tmp_path, monkeypatch):
     def refuse(path):
         raise PermissionError(1, "Operation not permitted", path)
 
-    monkeypatch.setattr(engine_module.os, "unlink", refuse)
+    monkeypatch.setattr(loading_module.os, "unlink", refuse)
     with pytest.raises(LatticeError, match=rf"{link} is a stale symbolic link .*Operation not permitted.*rm {link}"):
-        engine_module._remove_stale_link(str(link))
+        loading_module.remove_stale_link(str(link))
     monkeypatch.undo()
     valid = tmp_path / "valid.libs"
     valid.symlink_to(tmp_path)
-    assert engine_module._remove_stale_link(str(valid)) is None and valid.is_symlink()  # a live link is kept
-    assert engine_module._remove_stale_link(str(link)) == str(tmp_path / "gone") and not link.is_symlink()
+    assert loading_module.remove_stale_link(str(valid)) is None and valid.is_symlink()  # a live link is kept
+    assert loading_module.remove_stale_link(str(link)) == str(tmp_path / "gone") and not link.is_symlink()
 
 
 # --------------------------------------------------------------------------- Mach interpolation

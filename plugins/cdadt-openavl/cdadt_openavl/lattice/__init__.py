@@ -21,6 +21,8 @@ One module per job:
   ``OVLSolver`` per lattice density: :meth:`~LatticeEngine.solve` (values),
   :meth:`~LatticeEngine.solve_with_derivatives`, :meth:`~LatticeEngine.evaluate` (raw
   coefficients at one angle of attack).
+* :mod:`~cdadt_openavl.lattice.loading` - how optvl is imported, and what loading its library
+  leaves on disk (removed, or repaired when another process left it dangling).
 * :mod:`~cdadt_openavl.lattice.mach` - :func:`mach_weights`, :func:`interpolate`: the
   polynomial in beta = sqrt(1 - M^2) between Mach samples, and :func:`chebyshev_samples`
   to place them.

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The engine: reusable optvl solvers, Fortran output capture and what optvl leaves on disk.
+"""The engine: reusable optvl solvers and the Fortran output they print (optvl's loading: :mod:`.loading`).
 
 :class:`LatticeEngine` owns one ``OVLSolver`` per lattice density and turns a
 :class:`~cdadt_openavl.lattice.inputs.HalfWing` into a
@@ -8,16 +8,11 @@
 
 from __future__ import annotations
 
-import contextlib
 import os
-import shutil
-import sys
-import tempfile
 import threading
 import warnings
 import weakref
 from collections import OrderedDict
-from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -36,6 +31,14 @@ from .inputs import (
     check_alpha,
     check_density,
     check_mach,
+)
+from .loading import (
+    LIBS_LINK,
+    cleanup,
+    load_solver_class,
+    remove_own_link,
+    remove_stale_link,
+    temp_dir_off_sys_path,
 )
 from .moment import MOMENT_TERMS, moment_term_partials, moment_terms
 from .polar import Polar, _fit, _polar_partials, _split_partials
@@ -72,90 +75,7 @@ _FAILURE_MARKERS = (
     "***",
 )
 
-# MExt hard-codes this path (not the temp directory) for the symlink to the bundled libgfortran
-# (Linux); the library copies it loads, in the temp directory, look for it there through their
-# RPATH only when TMPDIR is /tmp (numpy's wheel has usually loaded a libgfortran of that soname).
-_LIBS_LINK = "/tmp/optvl.libs"
-
 # --------------------------------------------------------------------------- engine
-
-
-@contextlib.contextmanager
-def _temp_dir_off_sys_path() -> Iterator[None]:
-    """Hide the temp directory from ``sys.path`` while optvl copies its library there.
-
-    optvl names each library copy after a fresh ``mkdtemp`` directory and refuses it ("tmp
-    directory collision") if that name is importable, which it always is when the temp
-    directory is on ``sys.path`` (a script or the working directory in /tmp).
-    """
-    temp = os.path.realpath(tempfile.gettempdir())
-    hidden = [(i, entry) for i, entry in enumerate(sys.path) if os.path.realpath(entry or os.getcwd()) == temp]
-    for i, _ in reversed(hidden):
-        del sys.path[i]
-    try:
-        yield
-    finally:
-        for i, entry in hidden:
-            sys.path.insert(i, entry)
-
-
-def _load_solver_class() -> type:
-    """Import optvl lazily (1-2 s, ~200 MB), asking for unbuffered Fortran units."""
-    # Only effective if libgfortran is not loaded yet (numpy's wheel loads one), hence
-    # FdCapture also flushes the Fortran units explicitly.
-    os.environ["GFORTRAN_UNBUFFERED_PRECONNECTED"] = "y"
-    import optvl
-
-    return optvl.OVLSolver
-
-
-def _cleanup(tmp_dirs: list[str], capture: FdCapture) -> None:
-    """Remove what optvl's MExt left on disk for our solvers (runs once, at close/exit)."""
-    for path in tmp_dirs:
-        # MExt normally deletes its package dir right after loading the library; this
-        # covers the cases where it did not (e.g. an exception during loading).
-        shutil.rmtree(path, ignore_errors=True)
-    capture.close()
-
-
-def _remove_own_link(path: str) -> None:
-    """Remove the libgfortran link MExt created for this build, now that the library is loaded.
-
-    The link is needed only while the library copy is opened. Left in place until exit, it
-    outlives every process that dies without cleaning up (SIGTERM, SIGKILL, the OOM killer) and,
-    once its target is gone (a deleted venv), makes MExt fail in every later process. Another
-    process that found it existing and has yet to dlopen retries once (see ``_new_solver``).
-    """
-    with contextlib.suppress(OSError):
-        if os.path.islink(path):
-            os.unlink(path)
-
-
-def _remove_stale_link(path: str) -> str | None:
-    """Remove a dangling libgfortran link left by another process, or say why it cannot be.
-
-    MExt tests the link with ``os.path.exists``, which is false for a dangling link, then fails
-    to create it with ``[Errno 17] File exists``. Returns the removed link's target, else None.
-
-    Raises
-    ------
-    LatticeError
-        When the dangling link cannot be removed (e.g. another user's, in a sticky /tmp).
-    """
-    if not os.path.islink(path) or os.path.exists(path):
-        return None
-    try:
-        target = os.readlink(path)
-        os.unlink(path)
-    except FileNotFoundError:
-        return None  # removed meanwhile by another process
-    except OSError as exc:
-        raise LatticeError(
-            f"{path} is a stale symbolic link (its target no longer exists, e.g. a deleted virtual "
-            f"environment) left by another optvl process, and it cannot be removed here "
-            f"({exc.strerror}); optvl cannot build a solver until it is gone: remove it (rm {path})"
-        ) from exc
-    return target
 
 
 class _Slot:
@@ -205,7 +125,7 @@ class LatticeEngine:
         self._capture = FdCapture()
         self._tmp_dirs: list[str] = []
         self._closed = False
-        self._finalizer = weakref.finalize(self, _cleanup, self._tmp_dirs, self._capture)
+        self._finalizer = weakref.finalize(self, cleanup, self._tmp_dirs, self._capture)
 
     # ----------------------------------------------------------------- public API
 
@@ -414,7 +334,7 @@ class LatticeEngine:
 
     def _new_solver(self, wing: HalfWing, mach: float, nchord: int, nspan: int) -> Any:
         if self._solver_cls is None:
-            self._solver_cls = _load_solver_class()
+            self._solver_cls = load_solver_class()
         config = {
             "title": "cdadt half wing",
             "mach": mach,
@@ -438,23 +358,23 @@ class LatticeEngine:
                 }
             },
         }
-        link_existed = os.path.lexists(_LIBS_LINK)
+        link_existed = os.path.lexists(LIBS_LINK)
         try:
-            with _temp_dir_off_sys_path():
+            with temp_dir_off_sys_path():
                 try:
                     solver = self._solver_cls(input_dict=config)
                 except (ImportError, FileExistsError):
                     # Another process removed the shared libgfortran link between MExt's check
                     # and its dlopen, or created it between MExt's check and its symlink call;
                     # a second attempt finds the link in a settled state.
-                    _remove_stale_link(_LIBS_LINK)
-                    link_existed = os.path.lexists(_LIBS_LINK)
+                    remove_stale_link(LIBS_LINK)
+                    link_existed = os.path.lexists(LIBS_LINK)
                     solver = self._solver_cls(input_dict=config)
         except (ImportError, OSError, ValueError, TypeError, KeyError) as exc:
             raise LatticeError(f"could not build the optvl solver: {exc}") from exc
         finally:
             if not link_existed:
-                _remove_own_link(_LIBS_LINK)
+                remove_own_link(LIBS_LINK)
         # A new library copy may have brought its own libgfortran: refresh the flushers.
         self._capture.flushers = gfortran_flushers()
         lib_file = getattr(solver.avl, "__file__", None)
@@ -496,10 +416,10 @@ class _Session:
             raise LatticeError("LatticeEngine is already in use (it is not thread-safe)")
         try:
             if self._args[2:] not in engine._slots:  # a solver will be built: outside the capture
-                stale = _remove_stale_link(_LIBS_LINK)
+                stale = remove_stale_link(LIBS_LINK)
                 if stale is not None:
                     warnings.warn(
-                        f"removed the stale symbolic link {_LIBS_LINK} -> {stale} (its target no longer "
+                        f"removed the stale symbolic link {LIBS_LINK} -> {stale} (its target no longer "
                         "exists), left behind by an optvl process that did not exit normally",
                         RuntimeWarning,
                         stacklevel=4,
