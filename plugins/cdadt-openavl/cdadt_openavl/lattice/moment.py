@@ -130,12 +130,14 @@ def lift_sine(
     # evaluation of the moment, where numpy's per-call overhead is most of the cost
     low = -edge
     s = np.minimum(np.maximum(cl / b, low), edge)
+    moving = np.ones(s.shape, dtype=bool)  # each point stops at its own step, whatever the others do
     for _ in range(_NEWTON_STEPS):
         square = s * s
         stepped = np.minimum(np.maximum(s - (b * s + d * square * s - cl) / (b + 3.0 * d * square), low), edge)
-        done = np.all(np.abs(stepped - s) <= _ROUNDING * np.abs(stepped))
-        s = stepped
-        if done:
+        step = np.abs(stepped - s)
+        s = np.where(moving, stepped, s)
+        moving &= step > _ROUNDING * np.abs(stepped)
+        if not moving.any():
             break
     s = np.where(beyond, np.copysign(edge, cl), s)
     residual = np.where(beyond, 0.0, b * s + d * s**3 - cl)
