@@ -24,7 +24,7 @@ TOTALS_STEP = 1e-5
 FD_NOISE = 1e-13
 """Relative noise of a converged mission's block fuel between neighbouring solves.
 
-A central difference of step h carries an error of about FD_NOISE * |f| / h on top of its h²
+A central difference of step h carries an error of about ``FD_NOISE * |f| / h`` on top of its h²
 truncation. Measured on the B738 (polar, 11 nodes): d(block fuel)/dS_ref = 0.0112 kg/m², a
 near-zero derivative, converges as h² to the analytic value down to a floor of 3e-5 to 5e-5 of
 itself at h/S = 1e-5 (h/S 1e-2: 0.45, 1e-3: 4.5e-3, 1e-4: 8.3e-5), i.e. 4e-14 to 9e-14 of block
