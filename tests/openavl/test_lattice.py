@@ -146,6 +146,20 @@ def test_values_unchanged_after_adjoint(b738):
     eng.close()
 
 
+@pytest.mark.parametrize("mach", [0.0, 0.5, MACH_MAX])
+def test_every_coefficient_is_exactly_zero_at_zero_incidence(engine, make_wing, mach):
+    # Why a polar's sample at alpha = 0 is not solved: flat, untwisted sections carry no circulation there.
+    wings = (
+        make_wing(),
+        make_wing(sweep_c4_deg=35.0, taper=0.2),
+        make_wing(20.0, 6.0, 1.4),
+        make_wing(dihedral_deg=6.0),
+    )
+    for wing in wings:
+        forces = engine.evaluate(wing, mach, 0.0)
+        assert all(value == 0.0 for value in forces.values()), forces
+
+
 # --------------------------------------------------------------------------- derivatives
 
 

@@ -240,21 +240,22 @@ class LatticeEngine:
         grads = {f: np.zeros((n, _N_IN)) for f in (*_FUNCS, "CL")}
         with self._session(wing, mach, nchord, nspan) as slot:
             for i, alpha in enumerate(self._alphas):
+                if alpha == 0.0:
+                    # Sections are flat plates at zero incidence and no input twists them, so the
+                    # freestream lies in every panel: circulation, every coefficient and every
+                    # gradient vanish for every geometry and Mach. Saves a solve and its adjoints.
+                    cl[i] = cd[i] = cm[i] = cl_near[i] = 0.0
+                    continue
                 forces = self._run(slot, alpha)
                 cl[i], cd[i], cm[i], cl_near[i] = forces["CLff"], forces["CDff"], forces["Cm"], forces["CL"]
-                # Sections are flat plates at zero incidence and no input twists them, so
-                # the freestream lies in every panel at alpha = 0: circulation vanishes for
-                # every geometry and Mach, and so do the gradients. Saves 3 of 9 adjoints.
-                trivial = all(float(forces[k]) == 0.0 for k in ("CL", "CLff", "CDff", "Cm"))
-                if derivatives and not trivial:
+                if derivatives:
                     asked = (*funcs, "CL") if derivatives == 2 and i == lift_sample else funcs
                     sens = slot.solver.execute_run_sensitivities(list(asked))
                     for func in asked:
                         grads[func][i] = self._flatten(sens[func])
+            # An adjoint call with iysym=1 leaves the solver's CL reading half until the next
+            # solve; every read here (_run) solves first, so no re-solve is needed.
             if derivatives:
-                # With iysym=1 an adjoint call leaves CL reading half until the next
-                # solve; re-solve so the solver's state is consistent for later users.
-                self._run(slot, self._alphas[-1])
                 for func in (*funcs, "CL") if derivatives == 2 else funcs:
                     self._require_finite(slot, f"d{func}", grads[func])
 
