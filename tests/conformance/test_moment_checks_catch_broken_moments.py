@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 
 from cdadt.conformance import run_checks
+from cdadt.conformance.coefficient_checks import check_reported_coefficients
+from cdadt.conformance.derivative_checks import check_gradient_accuracy, check_sparsity
 from cdadt.conformance.moment_checks import (
     check_moment_depends_on,
     check_moment_gradient_accuracy,
@@ -165,6 +167,11 @@ class NoMoments(PolarLoads):
     MOMENT_DEPENDS_ON = ()
 
 
+# The drag's checks first, in one run, as cdadt check runs them: the moment checks then read the
+# evaluations the run shares (each wing's, each perturbed wing's), and must still catch every mistake.
+SHARING_RUN = (check_reported_coefficients, check_gradient_accuracy, check_sparsity, *MOMENT_CHECKS)
+
+
 def _statuses(model, checks=MOMENT_CHECKS):
     return {result.check: result for result in run_checks(model, checks).results}
 
@@ -181,12 +188,22 @@ def _statuses(model, checks=MOMENT_CHECKS):
     ],
     ids=lambda value: value.__name__ if isinstance(value, type) else None,
 )
-def test_each_broken_moment_is_caught_by_its_check_only_and_its_twin_passes(broken, twin, failing, phrase):
-    found = _statuses(broken)
+@pytest.mark.parametrize("checks", [MOMENT_CHECKS, SHARING_RUN], ids=["moment checks", "after the drag's"])
+def test_each_broken_moment_is_caught_by_its_check_only_and_its_twin_passes(broken, twin, failing, phrase, checks):
+    found = _statuses(broken, checks)
     failed = {check for check, result in found.items() if result.status in ("failed", "error", "warning")}
     assert failed == {failing}, found
     assert phrase in found[failing].message, found[failing].message
-    assert {result.status for result in _statuses(twin).values()} == {"passed"}, _statuses(twin)
+    assert {result.status for result in _statuses(twin, checks).values()} == {"passed"}, _statuses(twin, checks)
+
+
+def test_the_moment_differences_reuse_the_drag_differences_of_the_same_run():
+    # Same wings, same steps: the moment's differences read the coefficients the drag's evaluated.
+    alone = _statuses(Sloped, (check_moment_gradient_accuracy,))["moment_gradient_accuracy"]
+    shared = _statuses(Sloped, (check_gradient_accuracy, check_moment_gradient_accuracy))["moment_gradient_accuracy"]
+    assert alone.status == shared.status == "passed"
+    assert alone.evaluations > 0 and shared.evaluations == 0
+    assert shared.worst_error == alone.worst_error
 
 
 def test_a_model_without_moment_gradients_is_valid_and_skipped_with_the_reason():

@@ -59,14 +59,15 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         type=checked("--jobs", _positive_int),
         default=min(2, os.cpu_count() or 1),
         metavar="N",
-        help="models (and configurations) checked at once, each in its own process (default: 2, 1 on one core)",
+        help="worker processes at once, one per model or configuration, or two when there are fewer of those "
+        "than twice N (default: 2, 1 on one core)",
     )
     parser.add_argument(
         "--timeout",
         type=checked("--timeout", _seconds),
         default=3600.0,
         metavar="SECONDS",
-        help="per model, before it is stopped (3600)",
+        help="per worker process, before it is stopped (3600)",
     )
     parser.set_defaults(func=run, refusal=refusal)
 

@@ -16,7 +16,6 @@ from cdadt.conformance.evaluation import (
     identity_keys,
     kept_state,
     observe,
-    remember,
 )
 from cdadt.conformance.outcomes import CheckSkipped
 from cdadt.conformance.panel import CD_FLOOR, NAME_SCALES, PanelWing, panel_wings
@@ -263,22 +262,19 @@ def check_determinism(model: type[AerodynamicLoads]) -> None:
     Runs first among the behaviour checks: a model that is not a function of its inputs makes
     every check that compares numbers fail, so those skip, naming this check, when it fails.
     """
+    store = run_workspace(model)  # still empty: the first evaluation of each wing is from a cold store
     for wing in _wings(model, 2):
         condition = wing.condition
-        store = model.new_workspace()
-        first = build_wing(model, wing, store)
-        coefficients = first.coefficients(condition, wing.planform)
-        gradients = first.drag_gradients(condition, wing.planform)
-        expected = _observed(coefficients, gradients, model, condition)
+        # The run's evaluation (observe), which the other checks read once this one has passed.
+        expected = _observed(*observe(model, wing, store), model, condition)
+        built = build_wing(model, wing, store)
         rebuilds = (
-            ("the same model evaluated again", None),
-            ("a rebuild with the same workspace", store),
-            ("a rebuild with a fresh workspace", model.new_workspace()),
-            ("a rebuild with workspace=None", None),
+            ("a rebuild with the same workspace", built),
+            ("the same model evaluated again", built),
+            ("a rebuild with a fresh workspace", build_wing(model, wing, model.new_workspace())),
+            ("a rebuild with workspace=None", build_wing(model, wing, None)),
         )
-        for index, (label, workspace) in enumerate(rebuilds):
-            again = first if index == 0 else build_wing(model, wing, workspace)
+        for label, again in rebuilds:
             differences = _differences(expected, _observe(again, model, condition, wing.planform), 0.0)
             if differences:
                 raise AssertionError(f"on wing {wing.label}, {label} changed the bits: {'; '.join(differences)}")
-        remember(model, wing, coefficients, gradients)  # a function of its inputs: the other checks may read it

@@ -21,7 +21,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from cdadt.conformance.evaluation import build_wing, coefficients_of
+from cdadt.conformance.evaluation import build_wing, coefficients_on
 from cdadt.conformance.panel import CD_FLOOR, LOWER_BOUNDS, NAME_SCALES, PanelWing, evaluable_envelope
 from cdadt.models import AerodynamicLoads, TrapezoidalPlanform
 from cdadt.schema import PLANFORM_FIELDS
@@ -97,11 +97,12 @@ def drag_coefficient_with(
 ) -> np.ndarray:
     """Return ``coefficient`` (CD by default) at every point of ``wing`` with input ``name`` set to ``value``.
 
-    The model is rebuilt on the changed wing.
+    The model is rebuilt on the changed wing; its coefficients are remembered for the run
+    (:func:`~cdadt.conformance.evaluation.coefficients_on`), so the drag's and the moment's
+    differences share each perturbed wing's evaluation.
     """
     changed = with_input(wing, name, value)
-    built = build_wing(model, changed, workspace)
-    return np.array(getattr(coefficients_of(built, changed.condition, changed.planform), coefficient), dtype=float)
+    return np.array(getattr(coefficients_on(model, changed, workspace), coefficient), dtype=float)
 
 
 Quantity = Callable[[AerodynamicLoads, PanelWing], np.ndarray]

@@ -17,12 +17,13 @@ import numpy as np
 from cdadt.conformance.outcomes import CheckSkipped
 from cdadt.conformance.panel import PANEL_SPAN_EFFICIENCY, PANEL_ZERO_LIFT_DRAG, PanelWing, panel_wings
 from cdadt.conformance.subject import run_state
-from cdadt.models import AeroCoefficients, AerodynamicLoads, FlightCondition, Planform, TrapezoidalPlanform
+from cdadt.models import AeroCoefficients, AerodynamicLoads, FlightCondition, Planform, TrapezoidalPlanform, contract
 
 __all__ = [
     "build",
     "build_wing",
     "coefficients_of",
+    "coefficients_on",
     "coefficients_problem",
     "fail",
     "gradient_values_problem",
@@ -33,7 +34,7 @@ __all__ = [
     "kept_state",
     "nondeterminism",
     "observe",
-    "remember",
+    "observe_moments",
     "required_gradient_names",
     "single_precision",
     "unreliable",
@@ -71,6 +72,10 @@ def _memo_key(wing: PanelWing) -> tuple:
     return (wing.planform.key, float(wing.span_efficiency), cd0.shape, cd0.tobytes(), condition)
 
 
+def _declares_moments(model: type[AerodynamicLoads]) -> bool:
+    return bool(getattr(model, "MOMENT_DEPENDS_ON", ())) and contract.moment_depends_on_problem(model) is None
+
+
 def observe(model: type[AerodynamicLoads], wing: PanelWing, workspace: object = None) -> tuple[object, object]:
     """Return what ``coefficients`` and ``drag_gradients`` return on ``wing``, built with its arguments.
 
@@ -81,6 +86,10 @@ def observe(model: type[AerodynamicLoads], wing: PanelWing, workspace: object = 
     inputs, which check ``determinism`` establishes first (and the checks that compare numbers
     skip when it does not hold). The checks about *how* a model evaluates (the workspace, the
     order, the points) call it themselves.
+
+    A model that declares moment gradients is asked for them too, before the drag's, and they
+    are remembered for :func:`observe_moments`: a model that solves both together (an adjoint
+    with the moment among its functions) then answers the drag's from the same solve.
     """
     state = run_state(model)
     key = _memo_key(wing)
@@ -88,6 +97,8 @@ def observe(model: type[AerodynamicLoads], wing: PanelWing, workspace: object = 
         return state.memo[key]
     built = build_wing(model, wing, workspace)
     coefficients = built.coefficients(wing.condition, wing.planform)
+    if state is not None and _declares_moments(model) and ("moments", key) not in state.memo:
+        state.memo[("moments", key)] = _moment_outcome(built, wing)
     gradients = built.drag_gradients(wing.condition, wing.planform)
     if isinstance(gradients, Mapping):  # a copy: the model may reuse (and change) what it returned
         gradients = {name: np.array(value, copy=True) for name, value in gradients.items()}
@@ -96,13 +107,51 @@ def observe(model: type[AerodynamicLoads], wing: PanelWing, workspace: object = 
     return coefficients, gradients
 
 
-def remember(model: type[AerodynamicLoads], wing: PanelWing, coefficients: object, gradients: object) -> None:
-    """Keep an evaluation a check made of ``model`` on ``wing`` (built with its arguments) for :func:`observe`."""
+def _moment_outcome(built: AerodynamicLoads, wing: PanelWing) -> tuple[object, BaseException | None]:
+    """Return what ``moment_gradients`` returns on ``wing`` (copied), or the exception it raised."""
+    try:
+        result = built.moment_gradients(wing.condition, wing.planform)
+    except Exception as exc:  # the moment checks re-raise it; the drag's checks are not its judges
+        return None, exc
+    if isinstance(result, Mapping):
+        result = {name: np.array(value, copy=True) for name, value in result.items()}
+    return result, None
+
+
+def observe_moments(model: type[AerodynamicLoads], wing: PanelWing, workspace: object = None) -> object:
+    """Return what ``moment_gradients`` returns on ``wing``, remembered for the run as :func:`observe`'s.
+
+    Raises whatever the model raised, each time it is asked.
+    """
     state = run_state(model)
+    key = ("moments", _memo_key(wing))
+    if state is not None and key in state.memo:
+        outcome = state.memo[key]
+    else:
+        outcome = _moment_outcome(build_wing(model, wing, workspace), wing)
+        if state is not None:
+            state.memo[key] = outcome
+    result, raised = outcome
+    if raised is not None:
+        raise raised
+    return result
+
+
+def coefficients_on(model: type[AerodynamicLoads], wing: PanelWing, workspace: object = None) -> AeroCoefficients:
+    """Return ``coefficients`` of ``model`` built on ``wing`` (skip when malformed), remembered for the run.
+
+    The finite differences of the drag and of the moment step the same inputs by the same steps:
+    remembered by the exact numbers evaluated (as :func:`observe`'s), each perturbed wing is
+    evaluated once per run and both checks read their coefficient from it.
+    """
+    state = run_state(model)
+    key = ("coefficients", _memo_key(wing))
+    if state is not None and key in state.memo:
+        return state.memo[key]
+    result = coefficients_of(build_wing(model, wing, workspace), wing.condition, wing.planform)
     if state is not None:
-        if isinstance(gradients, Mapping):
-            gradients = {name: np.array(value, copy=True) for name, value in gradients.items()}
-        state.memo.setdefault(_memo_key(wing), (coefficients, gradients))
+        state.memo[key] = result
+    return result
 
 
 def coefficients_problem(result: object, condition: FlightCondition) -> str | None:

@@ -31,9 +31,10 @@ from typing import Any
 
 from cdadt.conformance.outcomes import CheckResult, ConformanceReport
 
-__all__ = ["ModelRun", "Target", "discover", "run_isolated"]
+__all__ = ["ModelRun", "Target", "discover", "plan", "run_isolated"]
 
 _WORKER = (sys.executable, "-m", "cdadt.conformance._worker")
+_UNIT_FINISHED = "unit finished"  # one worker process of a target ended; the target's "finished" follows the last
 
 Event = tuple[str, str, Any]
 """(kind, model, payload): ``("start", model, check_id)``, ``("result", model, CheckResult)``,
@@ -273,12 +274,13 @@ def _run_one(
     timeout: float,
     workers: _Workers,
     checks: Sequence[str] | None = None,
+    unit: int = 0,
 ) -> ModelRun:
-    """Run one model's worker, forwarding its progress; never raises."""
+    """Run one worker of a target, forwarding its progress and, at its end, ``(unit, run)``; never raises."""
     run = ModelRun(target.model, target.distribution, case=target.case)
     if target.load_error is not None:
         run = _load_failure(target)
-        events.put(("finished", target.model, run))
+        events.put((_UNIT_FINISHED, target.model, (unit, run)))
         return run
     start = time.perf_counter()
     current, finished, timed_out = None, False, threading.Event()
@@ -289,6 +291,7 @@ def _run_one(
                 _command(target, checks), stdout=subprocess.PIPE, stderr=stderr, text=True, stdin=subprocess.PIPE
             )
         except _StoppedError:
+            events.put((_UNIT_FINISHED, run.label, (unit, run)))
             return run
 
         def kill() -> None:
@@ -339,8 +342,47 @@ def _run_one(
         run.results.append(result)
         events.put(("result", run.label, result))
     run.seconds = time.perf_counter() - start
-    events.put(("finished", run.label, run))
+    events.put((_UNIT_FINISHED, run.label, (unit, run)))
     return run
+
+
+def plan(
+    targets: Sequence[Target], jobs: int, checks: Sequence[str] | None = None
+) -> list[tuple[int, tuple[str, ...] | None]]:
+    """Return the worker processes to start: ``(index of the target, its checks or None for all)``, in order.
+
+    With fewer targets than twice ``jobs``, the first targets' checks are split into the
+    suite's :func:`~cdadt.conformance.suite.shards`, a process each, until there are that many
+    processes: otherwise one expensive configuration would keep one core busy long after the
+    others finished. A target checked at a case's flown wings is never split (each process
+    would fly the mission), nor one that cannot be loaded.
+    """
+    from cdadt.conformance.suite import shards
+
+    units: list[tuple[int, tuple[str, ...] | None]] = []
+    budget = 2 * jobs - len(targets)
+    for index, target in enumerate(targets):
+        groups = shards(checks) if jobs > 1 and target.load_error is None and target.case is None else ()
+        if len(groups) > 1 and budget >= len(groups) - 1:
+            units.extend((index, group) for group in groups)
+            budget -= len(groups) - 1
+        else:
+            units.append((index, None if checks is None else tuple(checks)))
+    return units
+
+
+def _merged(shards: Sequence[ModelRun]) -> ModelRun:
+    """Return one target's run from the runs of its shards: results in suite order, the longest shard's time."""
+    from cdadt.conformance.suite import check_ids
+
+    order = {name: number for number, name in enumerate(check_ids())}
+    first = shards[0]
+    results = sorted((r for run in shards for r in run.results), key=lambda r: order.get(r.check, len(order)))
+    loads = [r for r in results if r.check == "load"]
+    if loads:  # a model that cannot be loaded fails each shard alike: one report
+        results = loads[:1]
+    options = next((run.options for run in shards if run.options), first.options)
+    return ModelRun(first.model, first.distribution, results, max(run.seconds for run in shards), options, first.case)
 
 
 def run_isolated(
@@ -350,7 +392,7 @@ def run_isolated(
     timeout: float = 3600.0,
     checks: Sequence[str] | None = None,
 ) -> list[ModelRun]:
-    """Check every target in its own process, ``jobs`` at a time, in the order given.
+    """Check every target in its own process (or processes: :func:`plan`), ``jobs`` at a time, in the order given.
 
     Parameters
     ----------
@@ -359,9 +401,10 @@ def run_isolated(
     jobs : int
         How many worker processes run at once.
     on_event : callable, optional
-        Called in the calling thread with every progress event.
+        Called in the calling thread with every progress event; ``"finished"`` once per target,
+        when all its processes have.
     timeout : float
-        Seconds one model may take before its process is killed and reported (finite, > 0).
+        Seconds one worker process may take before it is killed and reported (finite, > 0).
     checks : sequence of str, optional
         Check ids to run (in suite order); default all.
     """
@@ -370,16 +413,30 @@ def run_isolated(
     events: queue.Queue[Event] = queue.Queue()
     workers = _Workers()
     pool = ThreadPoolExecutor(max_workers=max(1, jobs))
+    units = plan(targets, jobs, checks)
+    pending = {index: sum(unit[0] == index for unit in units) for index in range(len(targets))}
+    done: dict[int, list[ModelRun]] = {index: [] for index in range(len(targets))}
     try:
-        futures = [pool.submit(_run_one, target, events, timeout, workers, checks) for target in targets]
-        remaining = len(futures)
-        while remaining:
+        futures = [
+            pool.submit(_run_one, targets[index], events, timeout, workers, subset, number)
+            for number, (index, subset) in enumerate(units)
+        ]
+        while any(pending.values()):
             event = events.get()
-            if event[0] == "finished":
-                remaining -= 1
+            if event[0] == _UNIT_FINISHED:
+                number, run = event[2]
+                index = units[number][0]
+                done[index].append(run)
+                pending[index] -= 1
+                if pending[index]:
+                    continue
+                event = ("finished", event[1], _merged(done[index]))
             if on_event is not None:
                 on_event(event)
-        return [future.result() for future in futures]
+        by_unit = [future.result() for future in futures]
+        return [
+            _merged([by_unit[n] for n, unit in enumerate(units) if unit[0] == index]) for index in range(len(targets))
+        ]
     except BaseException:
         # Interrupted, terminated, or on_event failed: no worker may outlive this call.
         workers.stop()

@@ -31,9 +31,19 @@ from cdadt.conformance.differences import (
     input_value,
     reference_magnitude,
 )
-from cdadt.conformance.evaluation import build, build_wing, coefficients_of, fail, gradient_values_problem
+from cdadt.conformance.evaluation import (
+    build,
+    build_wing,
+    coefficients_of,
+    coefficients_problem,
+    fail,
+    gradient_values_problem,
+    observe,
+    observe_moments,
+)
 from cdadt.conformance.outcomes import CheckSkipped, Measurement
 from cdadt.conformance.panel import CHECKED_NAMES, NAME_SCALES, PanelWing, envelope_wings, panel_wings
+from cdadt.conformance.subject import run_workspace
 from cdadt.models import AerodynamicLoads, FlightCondition, Planform, contract
 from cdadt.models.contract import moment_slope_problem
 
@@ -109,7 +119,10 @@ def _moment_gradients_of(
     built: AerodynamicLoads, model: type[AerodynamicLoads], condition: FlightCondition, planform: Planform
 ) -> dict[str, np.ndarray]:
     """Return ``built.moment_gradients(...)`` as float arrays; skip when keys, shapes or values are wrong."""
-    result = built.moment_gradients(condition, planform)
+    return _well_formed(built.moment_gradients(condition, planform), model, condition)
+
+
+def _well_formed(result: object, model: type[AerodynamicLoads], condition: FlightCondition) -> dict[str, np.ndarray]:
     problem = moment_gradients_problem(result, model, condition)
     if problem:
         raise CheckSkipped(f"{problem} (judged by check moment_gradient_keys)")
@@ -166,9 +179,13 @@ def _where(wing: PanelWing, condition: FlightCondition, index: int) -> str:
 
 
 def _base(model: type[AerodynamicLoads], wing: PanelWing, workspace: object) -> tuple[np.ndarray, dict]:
-    built = build_wing(model, wing, workspace)
-    cm = np.array(coefficients_of(built, wing.condition, wing.planform).Cm, dtype=float)
-    return cm, _moment_gradients_of(built, model, wing.condition, wing.planform)
+    """Return Cm and the moment gradients on ``wing``, as the run remembers them (shared with the drag's checks)."""
+    coefficients, _ = observe(model, wing, workspace)
+    problem = coefficients_problem(coefficients, wing.condition)
+    if problem:
+        raise CheckSkipped(f"{problem} (judged by check coefficients_shape)")
+    cm = np.array(coefficients.Cm, dtype=float)  # type: ignore[union-attr]
+    return cm, _well_formed(observe_moments(model, wing, workspace), model, wing.condition)
 
 
 def _fail(model: type[AerodynamicLoads], wings: list[PanelWing], workspace: object, message: str) -> None:
@@ -248,7 +265,7 @@ def check_moment_depends_on(model: type[AerodynamicLoads]) -> None:
 def check_moment_gradient_keys(model: type[AerodynamicLoads]) -> None:
     """``moment_gradients`` returns exactly the declared names, each finite and of CL's shape, on two panel wings."""
     _declared(model)
-    workspace = model.new_workspace()
+    workspace = run_workspace(model)  # the run's one store: each wing's solves serve every check
     for wing in _panel(model, list(panel_wings(model))[:2]):
         built = build_wing(model, wing, workspace)
         coefficients_of(built, wing.condition, wing.planform)
@@ -267,7 +284,7 @@ def check_moment_gradient_accuracy(model: type[AerodynamicLoads]) -> Measurement
     converged differences that disagree with it whatever the step.
     """
     declared = [name for name in CHECKED_NAMES if name in _declared(model)]
-    workspace = model.new_workspace()
+    workspace = run_workspace(model)  # the run's one store: each wing's solves serve every check
     worst: _Worst = {}
     for wing in _panel(model, list(envelope_wings(model))):
         cm, gradients = _base(model, wing, workspace)
@@ -301,7 +318,7 @@ def check_moment_slope_gradients(model: type[AerodynamicLoads]) -> Measurement:
     if refused is not None:
         raise CheckSkipped(f"{refused}: a valid model, which a static-margin constraint refuses")
     checked = [name for name in CHECKED_NAMES if name in declared]
-    workspace = model.new_workspace()
+    workspace = run_workspace(model)  # the run's one store: each wing's solves serve every check
     worst: _Worst = {}
     wings = _panel(model, list(envelope_wings(model)))[:2]
     for wing in wings:
@@ -334,7 +351,7 @@ def check_moment_sparsity(model: type[AerodynamicLoads]) -> None:
     declared = _declared(model)
     undeclared = [name for name in CHECKED_NAMES if name not in declared]
     problems: dict[str, str] = {}
-    workspace = model.new_workspace()
+    workspace = run_workspace(model)  # the run's one store: each wing's solves serve every check
     for wing in _panel(model, list(envelope_wings(model))):
         condition = wing.condition
         built = build_wing(model, wing, workspace)
@@ -359,7 +376,7 @@ def check_moment_sparsity(model: type[AerodynamicLoads]) -> None:
 def check_moment_points_independent(model: type[AerodynamicLoads]) -> None:
     """Cm and its gradients at a point do not depend on the other points evaluated with it."""
     _declared(model)
-    workspace = model.new_workspace()
+    workspace = run_workspace(model)  # the run's one store: each wing's solves serve every check
     for wing in _panel(model, list(panel_wings(model))[:2]):
         built = build(model, wing.planform, workspace=workspace)  # one CD0 for every point, as alone
         together = np.array(coefficients_of(built, wing.condition, wing.planform).Cm, dtype=float)

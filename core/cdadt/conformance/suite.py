@@ -59,6 +59,7 @@ __all__ = [
     "check_ids",
     "checks_named",
     "provisional_note",
+    "shards",
 ]
 
 Check = Callable[[type[AerodynamicLoads]], None]
@@ -106,6 +107,39 @@ def all_checks() -> Iterator[Check]:
     yield check_bad_input
     yield check_physical_drag
     yield check_isolation
+
+
+_OWN_STORES = frozenset(
+    {
+        "determinism",
+        "double_precision",
+        "input_mutation",
+        "workspace",
+        "shared_state",
+        "points_independent",
+        "adapter_partials",
+        "bad_input",
+        "isolation",
+    }
+)
+# The checks that judge how a model evaluates (its stores, its inputs, its processes) on stores of
+# their own; the others read the evaluations the run shares (evaluation.observe, coefficients_on).
+
+
+def shards(ids: Iterable[str] | None = None) -> tuple[tuple[str, ...], ...]:
+    """Split check ``ids`` (default: all) into groups that share no evaluations, each in suite order.
+
+    The first group holds the checks that read what the run shares (each panel wing's evaluation,
+    each perturbed wing's coefficients); the second those that judge how the model evaluates on
+    stores of their own. Each group may run in a process of its own, at the cost of the model's
+    import there. Empty groups are left out.
+    """
+    wanted = check_ids() if ids is None else tuple(name for name in check_ids() if name in set(ids))
+    groups = (
+        tuple(name for name in wanted if name not in _OWN_STORES),
+        tuple(name for name in wanted if name in _OWN_STORES),
+    )
+    return tuple(group for group in groups if group)
 
 
 INTRODUCED: Mapping[str, tuple[int, int]] = MappingProxyType(
