@@ -16,7 +16,7 @@ parity
     the mission results of every installed complete model in one table.
 gradients
     Per shipped model and gradient name, the conformance suite's error measure against central
-    finite differences at the best step, worst over the conformance panel.
+    finite differences at the best step (beyond the differences' spread), worst over the conformance panel.
 step study
     The same error on the B738 wing at a cruise point, at each of a sweep of finite-difference steps.
 mesh

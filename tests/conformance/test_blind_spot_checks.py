@@ -260,7 +260,7 @@ def outcome(model):
             "per radian instead of per degree?",
         ),
         (BroadcastsCD0, {"bad_input"}, set(), "numpy's own ValueError"),
-        (TaperBump, {"gradient_accuracy"}, set(), "wing rectangular"),
+        (TaperBump, {"gradient_accuracy"}, set(), "d CD/d taper is off by"),
         (UnguardedCorrelation, set(), {"physical_drag"}, "below CD0 on wing aspect_ratio=200"),
         (BadEnvelope, {"envelope"}, set(), "lowest <= highest"),
     ],

@@ -20,6 +20,7 @@ from cdadt.conformance.differences import (
     EFFECT_STEP,
     GRADIENT_RTOL,
     RELATIVE_STEPS,
+    error_beyond_spread,
     finite_difference,
     input_value,
     negligible,
@@ -53,7 +54,9 @@ class GradientError:
     name : str
         The gradient name.
     error : float
-        At each point the error at that point's best step; the worst of those over the points.
+        At each point the error at that point's best step beyond the differences' own spread
+        there (:func:`~cdadt.conformance.differences.error_beyond_spread`); the worst of those
+        over the points.
     where : str
         The point with that worst error, as messages name it.
     analytic, estimate, step : float
@@ -135,7 +138,7 @@ def gradient_errors(
             errors = np.array([relative_error(gradients[name], estimate, reference) for estimate in estimates])
             worst_by_step[name] = np.maximum(worst_by_step.get(name, 0.0), errors.max(axis=1))
             best_step = np.argmin(errors, axis=0)
-            best = errors[best_step, np.arange(len(points))]
+            best = error_beyond_spread(gradients[name], estimates, best_step, reference)
             index = int(np.argmax(best))
             if name not in worst or best[index] > worst[name].error:
                 worst[name] = GradientError(
@@ -162,7 +165,12 @@ def unit_hint(analytic: float, estimate: float) -> str:
 
 
 def check_gradient_accuracy(model: type[AerodynamicLoads]) -> Measurement:
-    """Every declared gradient agrees with central finite differences at its best step (see GRADIENT_RTOL)."""
+    """Every declared gradient agrees with central finite differences at its best step (see GRADIENT_RTOL).
+
+    Agreement is judged beyond the differences' own spread at that step
+    (:func:`~cdadt.conformance.differences.error_beyond_spread`): rounding the model amplifies
+    limits what a difference resolves, while a wrong derivative disagrees whatever the step.
+    """
     errors = gradient_errors(model)
     if not errors:
         if any(name in model.DRAG_DEPENDS_ON for name in CHECKED_NAMES):
@@ -213,7 +221,7 @@ def check_sparsity(model: type[AerodynamicLoads]) -> None:
                     "but DRAG_DEPENDS_ON does not declare it (an undeclared name must be exactly zero)"
                 )
                 continue
-            moved = ~negligible(effect(name), reference)
+            moved = ~negligible(effect(name), reference, cd)
             if moved.any():
                 index = int(np.flatnonzero(moved)[0])
                 problems[name] = (
@@ -222,7 +230,8 @@ def check_sparsity(model: type[AerodynamicLoads]) -> None:
                 )
         for name in sorted(maybe_unused):
             reference = reference_magnitude(name, input_value(name, wing), len(condition))
-            if not np.all(negligible(gradients[name], reference)) or not np.all(negligible(effect(name), reference)):
+            unused = negligible(gradients[name], reference, cd)
+            if not np.all(unused) or not np.all(negligible(effect(name), reference, cd)):
                 maybe_unused.discard(name)
     if problems:
         fail(model, "under-declared: " + "; ".join(problems[name] for name in CHECKED_NAMES if name in problems))

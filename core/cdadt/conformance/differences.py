@@ -32,6 +32,7 @@ __all__ = [
     "RELATIVE_STEPS",
     "Quantity",
     "domain",
+    "error_beyond_spread",
     "finite_difference",
     "input_value",
     "negligible",
@@ -172,16 +173,53 @@ def domain(model: type[AerodynamicLoads], name: str) -> tuple[float, float]:
     return low, high
 
 
-def relative_error(analytic: np.ndarray, estimate: np.ndarray, reference: np.ndarray) -> np.ndarray:
-    """Return the error of ``analytic`` against ``estimate`` as the module defines it, per point."""
-    scale = np.maximum(np.maximum(np.abs(analytic), np.abs(estimate)), CD_FLOOR / reference)
+def relative_error(
+    analytic: np.ndarray, estimate: np.ndarray, reference: np.ndarray, floor: float = CD_FLOOR
+) -> np.ndarray:
+    """Return the error of ``analytic`` against ``estimate`` as the module defines it, per point.
+
+    ``floor`` is the smallest meaningful change of the differenced quantity (a drag count for CD).
+    """
+    scale = np.maximum(np.maximum(np.abs(analytic), np.abs(estimate)), floor / reference)
     return np.abs(analytic - estimate) / scale
 
 
-def negligible(derivative: np.ndarray, reference: np.ndarray) -> np.ndarray:
+def error_beyond_spread(
+    analytic: np.ndarray,
+    estimates: np.ndarray,
+    best_step: np.ndarray,
+    reference: np.ndarray,
+    floor: float = CD_FLOOR,
+) -> np.ndarray:
+    """Return, per point, the error at the best step less the differences' own spread there.
+
+    ``estimates`` is ``[step, point]`` from a step study ordered by size; the spread at a point is
+    how far the best step's estimate moves to the nearer of its neighbouring steps' estimates.
+    A quantity assembled from several solves (an extrapolation over meshes, say) carries their
+    rounding, amplified by the combination's weights, into the differences of a small
+    derivative, so that no step resolves it better than that spread; a wrong derivative leaves
+    converged differences that disagree with it whatever the step. Relative as
+    :func:`relative_error`.
+    """
+    columns = np.arange(estimates.shape[1])
+    best = estimates[best_step, columns]
+    spread = np.full(best.shape, np.inf)
+    for neighbour in (best_step - 1, best_step + 1):
+        inside = (neighbour >= 0) & (neighbour < estimates.shape[0])
+        moved = np.abs(estimates[np.clip(neighbour, 0, estimates.shape[0] - 1), columns] - best)
+        spread = np.where(inside, np.minimum(spread, moved), spread)
+    spread = np.where(np.isfinite(spread), spread, 0.0)
+    scale = np.maximum(np.maximum(np.abs(analytic), np.abs(best)), floor / reference)
+    return np.maximum(np.abs(analytic - best) - spread, 0.0) / scale
+
+
+def negligible(derivative: np.ndarray, reference: np.ndarray, value: np.ndarray, floor: float = CD_FLOOR) -> np.ndarray:
     """Return, per point, whether ``derivative`` is indistinguishable from an exact zero.
 
-    The same criterion as :func:`relative_error` against zero: a change of ``x`` by its own
-    magnitude moves CD by at most ``GRADIENT_RTOL`` drag counts.
+    Changing ``x`` by its own magnitude moves the quantity (CD, of ``value`` at each point) by at
+    most ``GRADIENT_RTOL`` of itself, or of ``floor`` where it is smaller. Relative to the
+    quantity, because its rounding is: a drag of 0.6 at CL 2.2, assembled from several solves,
+    carries rounding near 1e-12 of itself, far above a fixed fraction of a drag count and far
+    below any physical dependence an undeclared input could hide.
     """
-    return np.abs(derivative) * reference <= GRADIENT_RTOL * CD_FLOOR
+    return np.abs(derivative) * reference <= GRADIENT_RTOL * np.maximum(floor, np.abs(value))

@@ -27,9 +27,12 @@ from cdadt.conformance.differences import (
     EFFECT_STEP,
     GRADIENT_RTOL,
     RELATIVE_STEPS,
+    error_beyond_spread,
     finite_difference,
     input_value,
+    negligible,
     reference_magnitude,
+    relative_error,
 )
 from cdadt.conformance.evaluation import (
     build,
@@ -144,33 +147,6 @@ def moment_difference(
     return finite_difference(model, wing, name, relative_step, base_cm, workspace, coefficient="Cm")
 
 
-def _error(analytic: np.ndarray, estimate: np.ndarray, reference: np.ndarray, floor: float = CM_FLOOR) -> np.ndarray:
-    scale = np.maximum(np.maximum(np.abs(analytic), np.abs(estimate)), floor / reference)
-    return np.abs(analytic - estimate) / scale
-
-
-def _beyond_uncertainty(
-    analytic: np.ndarray, estimates: np.ndarray, best_step: np.ndarray, reference: np.ndarray, floor: float = CM_FLOOR
-) -> np.ndarray:
-    """Per point, the error at the best step less the differences' spread there, relative as :func:`_error`."""
-    columns = np.arange(estimates.shape[1])
-    best = estimates[best_step, columns]
-    spread = np.full(best.shape, np.inf)
-    for neighbour in (best_step - 1, best_step + 1):
-        inside = (neighbour >= 0) & (neighbour < estimates.shape[0])
-        moved = np.abs(estimates[np.clip(neighbour, 0, estimates.shape[0] - 1), columns] - best)
-        spread = np.where(inside, np.minimum(spread, moved), spread)
-    spread = np.where(np.isfinite(spread), spread, 0.0)
-    scale = np.maximum(np.maximum(np.abs(analytic), np.abs(best)), floor / reference)
-    return np.maximum(np.abs(analytic - best) - spread, 0.0) / scale
-
-
-def _negligible(derivative: np.ndarray, reference: np.ndarray, moment: np.ndarray) -> np.ndarray:
-    # Changing the input by its own magnitude moves Cm by less than 1e-5 of Cm itself (or of the
-    # floor): a lattice's moment at CL 2.2 carries rounding of that relative size.
-    return np.abs(derivative) * reference <= GRADIENT_RTOL * np.maximum(CM_FLOOR, np.abs(moment))
-
-
 def _where(wing: PanelWing, condition: FlightCondition, index: int) -> str:
     return (
         f"wing {wing.label}, point {index} (CL {condition.CL[index]:g}, Mach {condition.mach[index]:g}, "
@@ -218,9 +194,9 @@ def _judge(
 ) -> None:
     """Record in ``worst`` the worst point of ``wing`` for ``name``: the best step's error beyond the spread."""
     reference = reference_magnitude(name, input_value(name, wing), len(wing.condition))
-    errors = np.array([_error(analytic, estimate, reference, floor) for estimate in estimates])
+    errors = np.array([relative_error(analytic, estimate, reference, floor) for estimate in estimates])
     best_step = np.argmin(errors, axis=0)
-    best = _beyond_uncertainty(analytic, estimates, best_step, reference, floor)
+    best = error_beyond_spread(analytic, estimates, best_step, reference, floor)
     index = int(np.argmax(best))
     if name not in worst or best[index] > worst[name][0]:
         worst[name] = (
@@ -361,7 +337,7 @@ def check_moment_sparsity(model: type[AerodynamicLoads]) -> None:
                 continue
             reference = reference_magnitude(name, input_value(name, wing), len(condition))
             effect = moment_difference(model, wing, name, EFFECT_STEP, cm, workspace)
-            moved = ~_negligible(effect, reference, cm)
+            moved = ~negligible(effect, reference, cm, CM_FLOOR)
             if moved.any():
                 index = int(np.flatnonzero(moved)[0])
                 problems[name] = (
