@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The engine: reusable optvl solvers and the Fortran output they print (optvl's loading: :mod:`.loading`).
+"""The engine: reusable optvl solvers (optvl's loading: :mod:`.loading`; one request's context: :mod:`.session`).
 
 :class:`LatticeEngine` owns one ``OVLSolver`` per lattice density and turns a
 :class:`~cdadt_openavl.lattice.inputs.HalfWing` into a
@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import os
 import threading
-import warnings
 import weakref
 from collections import OrderedDict
 from typing import Any
@@ -42,6 +41,7 @@ from .loading import (
 )
 from .moment import MOMENT_TERMS, moment_term_partials, moment_terms
 from .polar import Polar, _fit, _polar_partials, _split_partials
+from .session import Session
 
 __all__ = ["LatticeEngine"]
 
@@ -61,19 +61,6 @@ _CG_KEYS = ("X cg", "Y cg", "Z cg")
 _FUNCS = ("CLff", "CDff", "Cm")
 
 _N_IN = sum(INPUT_NAMES.values())
-
-# Messages optvl/AVL/LAPACK print instead of raising.
-_FAILURE_MARKERS = (
-    "Cannot trim",
-    "Trim convergence failed",
-    "Array overflow",
-    "DGETRF",
-    "parameter number",
-    "NaN",
-    "Error",
-    "ERROR",
-    "***",
-)
 
 # --------------------------------------------------------------------------- engine
 
@@ -303,12 +290,12 @@ class LatticeEngine:
         parts.append(np.asarray(sens["Mach"], dtype=float).reshape(-1))
         return np.concatenate(parts)
 
-    def _session(self, wing: HalfWing, mach: float, nchord: int, nspan: int) -> _Session:
+    def _session(self, wing: HalfWing, mach: float, nchord: int, nspan: int) -> Session:
         if self._closed:
             raise LatticeError("LatticeEngine is closed")
         if not isinstance(wing, HalfWing):
             raise LatticeInputError(f"wing must be a HalfWing, got {type(wing).__name__}")
-        return _Session(self, wing, check_mach(mach), *check_density(nchord, nspan))
+        return Session(self, wing, check_mach(mach), *check_density(nchord, nspan))
 
     def _slot_for(self, wing: HalfWing, mach: float, nchord: int, nspan: int) -> _Slot:
         """Solver for this density, set to ``wing`` and ``mach`` (inside the capture)."""
@@ -402,53 +389,3 @@ class LatticeEngine:
             # optvl stays NaN after a NaN solve; retire the solver (its memory is lost).
             self._slots = {d: s for d, s in self._slots.items() if s is not slot}
             raise LatticeError(f"optvl returned non-finite {what}")
-
-
-class _Session:
-    """Context: busy-lock, Fortran output capture, solver prepared for one request."""
-
-    def __init__(self, engine: LatticeEngine, wing: HalfWing, mach: float, nchord: int, nspan: int) -> None:
-        self._engine = engine
-        self._args = (wing, mach, nchord, nspan)
-
-    def __enter__(self) -> _Slot:
-        engine = self._engine
-        if not engine._busy.acquire(blocking=False):
-            raise LatticeError("LatticeEngine is already in use (it is not thread-safe)")
-        try:
-            if self._args[2:] not in engine._slots:  # a solver will be built: outside the capture
-                stale = remove_stale_link(LIBS_LINK)
-                if stale is not None:
-                    warnings.warn(
-                        f"removed the stale symbolic link {LIBS_LINK} -> {stale} (its target no longer "
-                        "exists), left behind by an optvl process that did not exit normally",
-                        RuntimeWarning,
-                        stacklevel=4,
-                    )
-            engine._capture.__enter__()
-            try:
-                return engine._slot_for(*self._args)
-            except BaseException:
-                engine._capture.__exit__(None, None, None)
-                raise
-        except BaseException:
-            engine._busy.release()
-            raise
-
-    def __exit__(self, exc_type: Any, exc: BaseException | None, tb: Any) -> None:
-        engine = self._engine
-        try:
-            engine._capture.__exit__(None, None, None)
-            text = engine._capture.text.strip()
-        finally:
-            engine._busy.release()
-        if text and exc is None:
-            bad = [m for m in _FAILURE_MARKERS if m in text]
-            if bad:
-                # The solver's state after such a message is unknown: retire it.
-                engine._slots.pop(self._args[2:], None)
-                raise LatticeError(f"optvl reported a failure: {text[:500]}")
-            # Normal runs print nothing: unknown output is surfaced, not swallowed.
-            warnings.warn(f"unexpected optvl output: {text[:500]}", RuntimeWarning, stacklevel=3)
-        if text and exc is not None and isinstance(exc, LatticeError):
-            exc.args = (f"{exc.args[0] if exc.args else ''} [optvl output: {text[:500]}]",)
