@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import types
 from collections import deque
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any, NoReturn
 
 import numpy as np
@@ -76,6 +76,19 @@ def _declares_moments(model: type[AerodynamicLoads]) -> bool:
     return bool(getattr(model, "MOMENT_DEPENDS_ON", ())) and contract.moment_depends_on_problem(model) is None
 
 
+def _remembered(model: type[AerodynamicLoads], key: tuple, evaluate: Callable[[], Any]) -> Any:
+    """Return the run's memo entry ``key`` of a checked model, from ``evaluate()`` the first time.
+
+    A plain model (no run) is evaluated every time.
+    """
+    state = run_state(model)
+    if state is None:
+        return evaluate()
+    if key not in state.memo:
+        state.memo[key] = evaluate()
+    return state.memo[key]
+
+
 def observe(model: type[AerodynamicLoads], wing: PanelWing, workspace: object = None) -> tuple[object, object]:
     """Return what ``coefficients`` and ``drag_gradients`` return on ``wing``, built with its arguments.
 
@@ -91,20 +104,19 @@ def observe(model: type[AerodynamicLoads], wing: PanelWing, workspace: object = 
     are remembered for :func:`observe_moments`: a model that solves both together (an adjoint
     with the moment among its functions) then answers the drag's from the same solve.
     """
-    state = run_state(model)
     key = _memo_key(wing)
-    if state is not None and key in state.memo:
-        return state.memo[key]
-    built = build_wing(model, wing, workspace)
-    coefficients = built.coefficients(wing.condition, wing.planform)
-    if state is not None and _declares_moments(model) and ("moments", key) not in state.memo:
-        state.memo[("moments", key)] = _moment_outcome(built, wing)
-    gradients = built.drag_gradients(wing.condition, wing.planform)
-    if isinstance(gradients, Mapping):  # a copy: the model may reuse (and change) what it returned
-        gradients = {name: np.array(value, copy=True) for name, value in gradients.items()}
-    if state is not None:
-        state.memo[key] = (coefficients, gradients)
-    return coefficients, gradients
+
+    def evaluate() -> tuple[object, object]:
+        built = build_wing(model, wing, workspace)
+        coefficients = built.coefficients(wing.condition, wing.planform)
+        if run_state(model) is not None and _declares_moments(model):
+            _remembered(model, ("moments", key), lambda: _moment_outcome(built, wing))
+        gradients = built.drag_gradients(wing.condition, wing.planform)
+        if isinstance(gradients, Mapping):  # a copy: the model may reuse (and change) what it returned
+            gradients = {name: np.array(value, copy=True) for name, value in gradients.items()}
+        return coefficients, gradients
+
+    return _remembered(model, key, evaluate)
 
 
 def _moment_outcome(built: AerodynamicLoads, wing: PanelWing) -> tuple[object, BaseException | None]:
@@ -123,15 +135,8 @@ def observe_moments(model: type[AerodynamicLoads], wing: PanelWing, workspace: o
 
     Raises whatever the model raised, each time it is asked.
     """
-    state = run_state(model)
     key = ("moments", _memo_key(wing))
-    if state is not None and key in state.memo:
-        outcome = state.memo[key]
-    else:
-        outcome = _moment_outcome(build_wing(model, wing, workspace), wing)
-        if state is not None:
-            state.memo[key] = outcome
-    result, raised = outcome
+    result, raised = _remembered(model, key, lambda: _moment_outcome(build_wing(model, wing, workspace), wing))
     if raised is not None:
         raise raised
     return result
@@ -144,14 +149,11 @@ def coefficients_on(model: type[AerodynamicLoads], wing: PanelWing, workspace: o
     remembered by the exact numbers evaluated (as :func:`observe`'s), each perturbed wing is
     evaluated once per run and both checks read their coefficient from it.
     """
-    state = run_state(model)
-    key = ("coefficients", _memo_key(wing))
-    if state is not None and key in state.memo:
-        return state.memo[key]
-    result = coefficients_of(build_wing(model, wing, workspace), wing.condition, wing.planform)
-    if state is not None:
-        state.memo[key] = result
-    return result
+
+    def evaluate() -> AeroCoefficients:
+        return coefficients_of(build_wing(model, wing, workspace), wing.condition, wing.planform)
+
+    return _remembered(model, ("coefficients", _memo_key(wing)), evaluate)
 
 
 def coefficients_problem(result: object, condition: FlightCondition) -> str | None:

@@ -23,6 +23,7 @@ import sys
 import tempfile
 import threading
 import time
+from collections import Counter
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -414,29 +415,25 @@ def run_isolated(
     workers = _Workers()
     pool = ThreadPoolExecutor(max_workers=max(1, jobs))
     units = plan(targets, jobs, checks)
-    pending = {index: sum(unit[0] == index for unit in units) for index in range(len(targets))}
-    done: dict[int, list[ModelRun]] = {index: [] for index in range(len(targets))}
+    processes = Counter(index for index, _ in units)
+    ended: dict[int, list[ModelRun]] = {index: [] for index in range(len(targets))}
+    merged: dict[int, ModelRun] = {}
     try:
-        futures = [
+        for number, (index, subset) in enumerate(units):
             pool.submit(_run_one, targets[index], events, timeout, workers, subset, number)
-            for number, (index, subset) in enumerate(units)
-        ]
-        while any(pending.values()):
+        while len(merged) < len(targets):
             event = events.get()
             if event[0] == _UNIT_FINISHED:
                 number, run = event[2]
                 index = units[number][0]
-                done[index].append(run)
-                pending[index] -= 1
-                if pending[index]:
+                ended[index].append(run)
+                if len(ended[index]) < processes[index]:
                     continue
-                event = ("finished", event[1], _merged(done[index]))
+                merged[index] = _merged(ended[index])
+                event = ("finished", event[1], merged[index])
             if on_event is not None:
                 on_event(event)
-        by_unit = [future.result() for future in futures]
-        return [
-            _merged([by_unit[n] for n, unit in enumerate(units) if unit[0] == index]) for index in range(len(targets))
-        ]
+        return [merged[index] for index in range(len(targets))]
     except BaseException:
         # Interrupted, terminated, or on_event failed: no worker may outlive this call.
         workers.stop()

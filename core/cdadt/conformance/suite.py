@@ -134,7 +134,8 @@ def shards(ids: Iterable[str] | None = None) -> tuple[tuple[str, ...], ...]:
     stores of their own. Each group may run in a process of its own, at the cost of the model's
     import there. Empty groups are left out.
     """
-    wanted = check_ids() if ids is None else tuple(name for name in check_ids() if name in set(ids))
+    chosen = None if ids is None else set(ids)
+    wanted = tuple(name for name in check_ids() if chosen is None or name in chosen)
     groups = (
         tuple(name for name in wanted if name not in _OWN_STORES),
         tuple(name for name in wanted if name in _OWN_STORES),
