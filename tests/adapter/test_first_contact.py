@@ -140,6 +140,26 @@ def test_a_cache_trained_elsewhere_is_replaced_by_the_shipped_deck(tmp_path):
     assert engine_surrogate._holds_shipped_deck(tmp_path, engine_surrogate._shipped_deck())
 
 
+def test_the_deck_is_stored_uncompressed_and_a_deflated_copy_is_rewritten(tmp_path):
+    # Every engine of every mission reads the cache; inflating it cost about a second a mission.
+    import zipfile
+
+    install_engine_deck(tmp_path)
+    path = tmp_path / "cfm56T4_trained.zip"
+    with zipfile.ZipFile(path) as archive:
+        assert {member.compress_type for member in archive.infolist()} == {zipfile.ZIP_STORED}
+    with np.load(path) as data:
+        fields = {key: np.array(data[key]) for key in data.files}
+    with open(path, "wb") as file:
+        np.savez_compressed(file, **fields)  # the same deck, as an earlier cdadt wrote it
+    assert engine_surrogate._holds_shipped_deck(tmp_path, engine_surrogate._shipped_deck())
+    assert install_engine_deck(tmp_path) is True
+    with zipfile.ZipFile(path) as archive, np.load(path) as data:
+        assert {member.compress_type for member in archive.infolist()} == {zipfile.ZIP_STORED}
+        assert all(np.array_equal(data[key], value) for key, value in fields.items())
+    assert install_engine_deck(tmp_path) is False
+
+
 def test_the_deck_is_not_installed_for_other_engine_data(tmp_path, monkeypatch):
     monkeypatch.setattr(engine_surrogate, "_training_hashes", lambda: dict.fromkeys(engine_surrogate._CACHES, "0" * 32))
     assert install_engine_deck(tmp_path) is False

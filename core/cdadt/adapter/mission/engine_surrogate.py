@@ -130,6 +130,18 @@ def _holds_shipped_deck(directory: Path, deck: dict[str, dict[str, np.ndarray]])
     return True
 
 
+def _stored_uncompressed(directory: Path) -> bool:
+    # A cache written deflated (by an earlier cdadt) holds the same numbers but loads slower.
+    try:
+        for filename in _CACHES.values():
+            with zipfile.ZipFile(directory / filename) as archive:
+                if any(member.compress_type != zipfile.ZIP_STORED for member in archive.infolist()):
+                    return False
+    except (OSError, zipfile.BadZipFile):
+        return False
+    return True
+
+
 def _svd_factors(fields: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     # The factors of the correlation matrix that OpenMDAO caches for its RMSE estimate, formed
     # as its training forms them (Gaussian correlation, nugget on the diagonal, gesvd, Tikhonov).
@@ -147,7 +159,9 @@ def _write_atomically(path: Path, arrays: dict[str, np.ndarray]) -> None:
     handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(handle, "wb") as file:
-            np.savez_compressed(file, **arrays)
+            # Stored, not deflated: every engine of every mission loads the cache (~17 MB per
+            # output), and inflating it cost about a second per mission.
+            np.savez(file, **arrays)
         os.replace(temporary, path)
     except BaseException:
         with contextlib.suppress(OSError):
@@ -166,12 +180,13 @@ def install_engine_deck(directory: Path | None = None) -> bool:
     Returns
     -------
     bool
-        False when the cache already holds the shipped deck, or when OpenConcept's engine data
-        are not those the deck was trained on (nothing is written then).
+        False when the cache already holds the shipped deck as cdadt writes it (uncompressed),
+        or when OpenConcept's engine data are not those the deck was trained on (nothing is
+        written then).
     """
     directory = cache_directory() if directory is None else Path(directory)
     deck = _shipped_deck()
-    if _holds_shipped_deck(directory, deck) or not _deck_applies(deck):
+    if (_holds_shipped_deck(directory, deck) and _stored_uncompressed(directory)) or not _deck_applies(deck):
         return False
     for output, filename in _CACHES.items():
         fields = deck[output]
