@@ -1,7 +1,7 @@
 """Generate the tables, figures and sentences of the verification report (docs/verification.rst).
 
     python docs/verification/generate.py            # everything, into docs/verification/_generated/
-    python docs/verification/generate.py --quick    # no missions, coarse studies (CI smoke test)
+    python docs/verification/generate.py --quick    # no missions, coarse studies (CI's docs build)
     python docs/verification/generate.py --jobs 1   # one section at a time (default: one per core)
     python docs/verification/generate.py --only mesh trim  # those sections alone, provenance untouched
 
@@ -64,7 +64,16 @@ os.environ["OPENMDAO_REPORTS"] = "0"
 # The sections live beside this script; it is run as a file and loaded by the tests as one.
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from verification_common import OUTPUT_DIR, OUTPUTS, QUICK_SECTIONS, SHIPPED_MODELS, Context, write_csv, write_text
+from verification_common import (
+    OUTPUT_DIR,
+    OUTPUTS,
+    QUICK_SECTIONS,
+    SHIPPED_MODELS,
+    Context,
+    write_csv,
+    write_placeholders,
+    write_text,
+)
 from verification_missions import section_buildup_mission, section_optimize, section_parity
 from verification_models import (
     section_gradients,
@@ -203,7 +212,9 @@ def run_section(name: str, output: Path, quick: bool) -> tuple[list[Path], float
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="skip the missions, reduce every study (smoke test)")
+    parser.add_argument(
+        "--quick", action="store_true", help="skip the missions (their files say so), reduce every study: CI's docs"
+    )
     parser.add_argument("--output", type=Path, default=OUTPUT_DIR, help=f"output directory (default {OUTPUT_DIR})")
     parser.add_argument(
         "--jobs",
@@ -257,6 +268,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             for future in as_completed(futures):
                 done(futures[future], *future.result())
     context.timings = {name: context.timings[name] for name in chosen}  # the page lists them in section order
+    if args.quick and not args.only:
+        # The page includes every section's files: those --quick skips say so instead.
+        for name in SECTIONS:
+            if name not in QUICK_SECTIONS:
+                context.section = name
+                write_placeholders(context)
     if not args.only and (not args.quick or "provenance" in QUICK_SECTIONS):
         context.section = "provenance"
         section_provenance(context, jobs=args.jobs)

@@ -185,6 +185,28 @@ def new_figure(columns: int, width: float = 11.0, height: float = 4.2, rows: int
     return figure, figure.subplots(rows, columns, squeeze=False).ravel()
 
 
+def write_placeholders(context: Context) -> None:
+    """Write every file of ``context.section`` as a note that ``--quick`` did not run it.
+
+    So that the page builds (Sphinx with ``-W``) from a quick run: a table of one cell, a
+    sentence, a figure of one line, each saying where the numbers come from instead.
+    """
+    note = "Not generated: generate.py --quick skips the missions; the full run writes this."
+    for name in OUTPUTS[context.section]:
+        path = context.path(name)
+        if name.endswith(".csv"):
+            write_csv(path, ("Not generated",), [(note,)])
+        elif name.endswith(".inc"):
+            write_text(path, [note.replace("generate.py --quick", "``generate.py --quick``"), ""])
+        elif name.endswith(".png"):
+            figure, (axes,) = new_figure(1, width=6.0, height=0.8)
+            axes.axis("off")
+            axes.text(0.5, 0.5, note, ha="center", va="center")
+            figure.savefig(path, dpi=80)
+        else:
+            raise RuntimeError(f"no placeholder for {name!r}")
+
+
 # --------------------------------------------------------------------------- parity
 
 

@@ -1,8 +1,8 @@
 """The verification report's script runs, writes what it declares, and covers what the page includes.
 
 The quick run (no missions, reduced studies, its sections in parallel) takes ~12 s on a quiet
-machine; the missions are covered by tests/adapter/test_mission.py, and the full script runs in
-CI before the Sphinx build.
+machine, and is what CI builds the page from; the missions it skips are covered by the mission
+tests (tests/adapter/test_mission.py and beside it), the full report by running the script alone.
 """
 
 from __future__ import annotations
@@ -78,9 +78,18 @@ def quick_run(tmp_path_factory, generate):
 def test_quick_run_writes_exactly_the_declared_files_of_its_sections(quick_run, generate):
     completed, output = quick_run
     assert completed.returncode == 0, completed.stderr[-3000:]
-    expected = {name for section in generate.QUICK_SECTIONS for name in generate.OUTPUTS[section]}
+    expected = {name for names in generate.OUTPUTS.values() for name in names}
     assert {path.name for path in output.iterdir()} == expected
     assert set(completed.stdout.split()) == {str(output / name) for name in expected}
+
+
+def test_quick_run_says_which_sections_it_skipped_and_runs_the_others(quick_run, generate):
+    # The page builds from a quick run: a skipped section's tables and sentences say so.
+    _, output = quick_run
+    for section, names in generate.OUTPUTS.items():
+        for name in (n for n in names if not n.endswith(".png")):
+            placeholder = "Not generated" in (output / name).read_text()
+            assert placeholder == (section not in generate.QUICK_SECTIONS), (section, name)
 
 
 def test_quick_run_tables_are_rectangular_and_finite(quick_run):
