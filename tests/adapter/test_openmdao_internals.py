@@ -203,6 +203,45 @@ def test_armijo_goldstein_ls_stopping_criteria_decides_which_steps_are_backtrack
     assert accepted != after_two_newton_steps(om.ArmijoGoldsteinLS())
 
 
+class CountedWobbly(Wobbly):
+    """:class:`Wobbly`, counting its residual evaluations."""
+
+    evaluations = 0
+
+    def apply_nonlinear(self, inputs, outputs, residuals):
+        type(self).evaluations += 1
+        super().apply_nonlinear(inputs, outputs, residuals)
+
+
+def evaluations_in_search(linesearch) -> tuple[int, float]:
+    """Residual evaluations inside the search of one Newton step by ``linesearch``, and x after it."""
+    problem = om.Problem(reports=False)
+    problem.model.add_subsystem("wobbly", CountedWobbly(), promotes=["*"])
+    newton = problem.model.nonlinear_solver = om.NewtonSolver(solve_subsystems=False, maxiter=1, iprint=-1)
+    newton.linesearch = linesearch
+    problem.model.linear_solver = om.DirectSolver()
+    problem.setup()
+    search, counted = linesearch.solve, []
+
+    def counted_search():
+        before = CountedWobbly.evaluations
+        search()
+        counted.append(CountedWobbly.evaluations - before)
+
+    linesearch.solve = counted_search
+    problem.run_model()
+    (evaluations,) = counted
+    return evaluations, float(problem.get_val("x")[0])
+
+
+def test_armijo_goldstein_ls_iter_initialize_evaluates_the_current_point_then_the_step():
+    # OpenMDAO's searches evaluate where Newton has just evaluated, then at the step;
+    # AcceptEveryStep only at the step, and it ends where BoundsEnforceLS does.
+    assert evaluations_in_search(om.ArmijoGoldsteinLS())[0] == 2
+    assert evaluations_in_search(om.BoundsEnforceLS()) == (2, 1.0)
+    assert evaluations_in_search(AcceptEveryStep()) == (1, 1.0)
+
+
 def test_bound_enforcement_warning_text_names_the_variable_and_side():
     problem = newton_problem(om.BoundsEnforceLS(print_bound_enforce=True))
     problem.set_val("x", 99.0)  # Newton's first step from here leaves [-100, 100]

@@ -23,6 +23,9 @@ private name or text                      what cdadt needs it for
 ``Driver._problem``                       the problem a driver runs (a weak reference)
 ``NewtonSolver._norm0``                   the residual norm a failed solve started from
 ``ArmijoGoldsteinLS._stopping_criteria``  accept every step that evaluates
+``ArmijoGoldsteinLS._iter_initialize``    a search's start, which first evaluates the
+and ``_run_apply``                        residuals where Newton has just evaluated them:
+                                          that evaluation is skipped
 bound-enforcement warning text            which variable a line search pulled back to a bound
 Newton's non-convergence text             how many iterations a failed solve took
 ``DirectSolver``'s failure texts          a singular or NaN mission Jacobian
@@ -89,7 +92,28 @@ class AcceptEveryStep(om.ArmijoGoldsteinLS):
 
     Only a failed evaluation (the ``AnalysisError`` retry of the base class) then continues the
     search: every step that evaluates is accepted, as ``BoundsEnforceLS`` would accept it.
+
+    A search of the base class starts by evaluating the model's residuals at the current point,
+    for the decrease test's reference norm. Newton evaluated them there just before, and nothing
+    in between changes the outputs or the residuals, so that evaluation is skipped (on the B738
+    mission it was one of the three whole-model evaluations of every Newton iteration): the
+    norm is read from the residuals as they are.
     """
+
+    _residuals_current = False
+
+    def _iter_initialize(self) -> float:
+        self._residuals_current = True
+        try:
+            return super()._iter_initialize()
+        finally:
+            self._residuals_current = False
+
+    def _run_apply(self) -> None:
+        if self._residuals_current:
+            self._residuals_current = False  # only the first: the step's point is evaluated
+            return
+        super()._run_apply()
 
     def _stopping_criteria(self, fval: float, method: str) -> bool:
         return True

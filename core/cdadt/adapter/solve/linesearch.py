@@ -6,8 +6,9 @@ Its ``ArmijoGoldsteinLS`` retries such a step at half the length, but it also ba
 that does not reduce the residual norm enough, which on the B738 mission multiplies the solve
 time (measured: 14 s -> 52 s for the shipped case) for no gain in what converges.
 :class:`BacktrackOnAnalysisError` is the one in between: the accepted steps are exactly
-``BoundsEnforceLS``'s (same results, same cost), and a step whose evaluation raises is halved,
-up to ``maxiter`` times.
+``BoundsEnforceLS``'s (same results), and a step whose evaluation raises is halved, up to
+``maxiter`` times. It evaluates the model once per step, at the step; both of OpenMDAO's first
+evaluate it again where Newton just has (see :class:`~cdadt.adapter.openmdao_internals.AcceptEveryStep`).
 """
 
 from __future__ import annotations
