@@ -184,13 +184,19 @@ class Wobbly(om.ImplicitComponent):
         partials["x", "x"] = 3.0 * outputs["x"] ** 2 - 2.0
 
 
-def after_two_newton_steps(linesearch) -> float:
+def wobbly_problem(linesearch, maxiter: int, component: type[Wobbly] = Wobbly) -> om.Problem:
+    """Newton with ``linesearch`` on ``component``, from x = 0, set up."""
     problem = om.Problem(reports=False)
-    problem.model.add_subsystem("wobbly", Wobbly(), promotes=["*"])
-    newton = problem.model.nonlinear_solver = om.NewtonSolver(solve_subsystems=False, maxiter=2, iprint=-1)
+    problem.model.add_subsystem("wobbly", component(), promotes=["*"])
+    newton = problem.model.nonlinear_solver = om.NewtonSolver(solve_subsystems=False, maxiter=maxiter, iprint=-1)
     newton.linesearch = linesearch
     problem.model.linear_solver = om.DirectSolver()
     problem.setup()
+    return problem
+
+
+def after_two_newton_steps(linesearch) -> float:
+    problem = wobbly_problem(linesearch, maxiter=2)
     problem.run_model()
     return float(problem.get_val("x")[0])
 
@@ -215,12 +221,7 @@ class CountedWobbly(Wobbly):
 
 def evaluations_in_search(linesearch) -> tuple[int, float]:
     """Residual evaluations inside the search of one Newton step by ``linesearch``, and x after it."""
-    problem = om.Problem(reports=False)
-    problem.model.add_subsystem("wobbly", CountedWobbly(), promotes=["*"])
-    newton = problem.model.nonlinear_solver = om.NewtonSolver(solve_subsystems=False, maxiter=1, iprint=-1)
-    newton.linesearch = linesearch
-    problem.model.linear_solver = om.DirectSolver()
-    problem.setup()
+    problem = wobbly_problem(linesearch, maxiter=1, component=CountedWobbly)
     search, counted = linesearch.solve, []
 
     def counted_search():
