@@ -43,6 +43,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from mission_vortex_lattice import Stopwatch, fly_vlm_drag_polar, relative_residual
+from ratios import RatioLog
 
 from cdadt.adapter import Study
 from cdadt.adapter.mission.analysis import BLOCK_FUEL, MTOW
@@ -150,15 +151,21 @@ def main() -> None:
         line = ", ".join(f"{n} {times[n][-1].wall:.2f} s" for n in SOURCES)
         print(f"repetition {repetition + 1}/{args.repeat} (wall): {line}")
 
+    log = RatioLog(__file__)
     for clock in ("wall", "cpu"):
         median = {name: statistics.median(getattr(w, clock) for w in times[name]) for name in SOURCES}
         print(f"\n{clock} time, median of {args.repeat}:")
         for name in SOURCES:
-            ratio = median[name] / median["VLMDragPolar"]
-            print(f"  {name:27s} {median[name]:8.2f} s  ratio to VLMDragPolar {ratio:6.3f}")
-        for name in ("oas 2x6 like VLMDragPolar",):
-            verdict = "met" if median[name] <= median["VLMDragPolar"] else "NOT met"
-            print(f"  target {name} <= VLMDragPolar: {verdict}")
+            if name == "VLMDragPolar":
+                print(f"  {name:27s} {median[name]:8.2f} s")
+                continue
+            # The direct lattice at VLMDragPolar's own mesh is held to costing no more than its surrogate.
+            target = ("<=", 1.0) if name == "oas 2x6 like VLMDragPolar" else ()
+            ratio = log.add(
+                f"mission, {clock}: {name} / VLMDragPolar (median)", median[name] / median["VLMDragPolar"], *target
+            )
+            print(f"  {name:27s} {median[name]:8.2f} s  ratio to VLMDragPolar {ratio.value:6.3f}  {ratio.verdict()}")
+    log.save()
 
 
 if __name__ == "__main__":

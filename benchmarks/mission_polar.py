@@ -9,7 +9,7 @@ untimed run of each comes first (imports, the CFM56 surrogate). Then ``compute_t
 fuel with respect to the five wing/polar inputs is timed on each converged problem. Printed: the
 median and best of each and the ratio cdadt / OpenConcept (target <= 1.05), in process CPU time
 (the solve is single-threaded; CPU time is what other jobs on a shared machine disturb least)
-and in wall time.
+and in wall time; the ratios are kept for the verification page (``ratios.py``).
 """
 
 from __future__ import annotations
@@ -24,6 +24,7 @@ import time
 os.environ["OPENMDAO_REPORTS"] = "0"  # before OpenMDAO is imported; the example would write reports
 
 from openconcept.examples.B738_sizing import run_738_sizing_analysis
+from ratios import RatioLog
 
 from cdadt.adapter import Study
 from cdadt.adapter.mission.analysis import BLOCK_FUEL
@@ -69,7 +70,11 @@ def time_totals(problem, repeat: int) -> list[Stopwatch]:
     return watches
 
 
-def report(label: str, reference: list[Stopwatch], cdadt: list[Stopwatch]) -> None:
+TARGET = 1.05
+"""cdadt's mission at most 5 % dearer than OpenConcept's own (median CPU time)."""
+
+
+def report(label: str, reference: list[Stopwatch], cdadt: list[Stopwatch], log: RatioLog, target=None) -> None:
     print(label)
     for clock in ("cpu", "wall"):
         ref = [getattr(w, clock) for w in reference]
@@ -81,8 +86,14 @@ def report(label: str, reference: list[Stopwatch], cdadt: list[Stopwatch]) -> No
         print(
             f"  {clock:4s} cdadt parabolic_polar    median {new_median:8.4f} s  best {min(new):8.4f} s  (n={len(new)})"
         )
+        ratio = log.add(
+            f"{label}, {clock}: cdadt / OpenConcept B738_sizing (median)",
+            new_median / ref_median,
+            *(("<=", target) if target is not None and clock == "cpu" else ()),
+        )
         print(
-            f"  {clock:4s} ratio cdadt/OpenConcept  median {new_median / ref_median:.3f} best {min(new) / min(ref):.3f}"
+            f"  {clock:4s} ratio cdadt/OpenConcept  median {ratio.value:.3f} best {min(new) / min(ref):.3f}  "
+            f"{ratio.verdict()}"
         )
 
 
@@ -114,8 +125,10 @@ def main() -> None:
         print(f"repetition {done}: reference {reference_times[-1].cpu:.2f} s, cdadt {cdadt_times[-1].cpu:.2f} s (CPU)")
 
     print(f"\nB738 sizing mission, {args.num_nodes} nodes per phase (setup + staged solves)")
-    report("mission", reference_times, cdadt_times)
-    report("compute_totals of block fuel w.r.t. S_ref, AR, c4sweep, taper, e", reference_totals, cdadt_totals)
+    log = RatioLog(__file__)
+    report("mission", reference_times, cdadt_times, log, target=TARGET)
+    report("compute_totals of block fuel w.r.t. S_ref, AR, c4sweep, taper, e", reference_totals, cdadt_totals, log)
+    log.save()
 
 
 if __name__ == "__main__":

@@ -43,6 +43,7 @@ os.environ["OPENMDAO_REPORTS"] = "0"  # before OpenMDAO is imported; the example
 import openmdao.api as om
 from openconcept.examples.B738_sizing import run_738_sizing_analysis
 from openconcept.mission import FullMissionWithReserve
+from ratios import RatioLog
 
 from cdadt.adapter import JetTransportAircraft, SizingMissionAnalysis, Study
 from cdadt.adapter.mission.analysis import BLOCK_FUEL, MTOW
@@ -226,10 +227,17 @@ def main() -> None:
         line = ", ".join(f"{n} {times[n][-1].wall:.2f} s wall / {times[n][-1].cpu:.2f} s cpu" for n in SOURCES)
         print(f"repetition {repetition + 1}/{args.repeat}: {line}")
 
+    log = RatioLog(__file__)
     panels = panel_counts()
+    ratio = log.add(
+        "panels per half wing: vortex_lattice / VLMDragPolar",
+        panels["vortex_lattice"] / panels["VLMDragPolar"],
+        ">=",
+        TARGET_PANEL_RATIO,
+    )
     print(f"\npanels per half wing: VLMDragPolar {panels['VLMDragPolar']} ({VLM_NUM_X} x {VLM_NUM_Y}), ", end="")
-    print(f"vortex_lattice {panels['vortex_lattice']}: ratio {panels['vortex_lattice'] / panels['VLMDragPolar']:.1f}")
-    print(f"  target >= {TARGET_PANEL_RATIO:g}")
+    print(f"vortex_lattice {panels['vortex_lattice']}: ratio {ratio.value:.1f}")
+    print(f"  {ratio.verdict()}")
     for clock in ("wall", "cpu"):
         median = {name: statistics.median(getattr(w, clock) for w in times[name]) for name in SOURCES}
         reference = median["PolarDrag"]
@@ -238,16 +246,25 @@ def main() -> None:
             print(f"  {name:15s} {median[name]:8.2f} s  ratio to PolarDrag {median[name] / reference:6.3f}")
         added_vlm = median["VLMDragPolar"] - reference
         added_lattice = median["vortex_lattice"] - reference
-        ratio = median["vortex_lattice"] / reference
-        print(f"  vortex_lattice / PolarDrag       {ratio:8.3f}  target <= {TARGET_TIME_RATIO}")
+        ratio = log.add(
+            f"mission, {clock}: vortex_lattice / PolarDrag (median)",
+            median["vortex_lattice"] / reference,
+            "<=",
+            TARGET_TIME_RATIO,
+        )
+        print(f"  vortex_lattice / PolarDrag       {ratio.value:8.3f}  {ratio.verdict()}")
         print(f"  added cost over PolarDrag: VLMDragPolar {added_vlm:.2f} s, vortex_lattice {added_lattice:.2f} s")
         if added_lattice > 0.0:
-            print(
-                f"  VLMDragPolar added / vortex_lattice added {added_vlm / added_lattice:8.1f}"
-                f"  target >= {TARGET_ADDED_COST_RATIO:g}"
+            ratio = log.add(
+                f"mission, {clock}: cost added over PolarDrag, VLMDragPolar / vortex_lattice",
+                added_vlm / added_lattice,
+                ">=",
+                TARGET_ADDED_COST_RATIO,
             )
+            print(f"  VLMDragPolar added / vortex_lattice added {ratio.value:8.1f}  {ratio.verdict()}")
         else:
             print("  vortex_lattice adds nothing measurable over PolarDrag (ratio unbounded)")
+    log.save()
 
 
 if __name__ == "__main__":

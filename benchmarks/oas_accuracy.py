@@ -33,6 +33,7 @@ import time
 os.environ["OPENMDAO_REPORTS"] = "0"  # before OpenMDAO is imported
 
 import numpy as np
+from ratios import RatioLog
 
 from cdadt.models import FlightCondition, TrapezoidalPlanform
 from cdadt.plugins import get_model
@@ -128,17 +129,26 @@ def main() -> int:
         first, second, efficiency = geometry[name] = per_geometry(name)
         error = "" if reference is None else ", ".join(f"{100 * v:+.2f} %" for v in efficiency / reference - 1)
         print(f"  {name:<28} {first:11.2f} {second:10.2f}  {np.round(efficiency, 4).tolist()!s:<16} {error}")
+    log = RatioLog(__file__)
     base = geometry["vortex_lattice"]
     for name in names[1:]:
-        first, second = geometry[name][0] / base[0], geometry[name][1] / base[1]
-        print(f"  {name} / vortex_lattice: first {first:.2f}x, next {second:.2f}x")
+        first = log.add(f"first geometry, CPU: {name} / vortex_lattice", geometry[name][0] / base[0])
+        second = log.add(f"next geometry, CPU: {name} / vortex_lattice", geometry[name][1] / base[1])
+        print(f"  {name} / vortex_lattice: first {first.value:.2f}x, next {second.value:.2f}x")
     if reference is not None:
-        worst = float(np.max(np.abs(geometry["openaerostruct"][2] / reference - 1)))
-        verdict = "met" if worst <= TARGET else "NOT met"
-        within = f"within {100 * TARGET:g} % of converged"
-        print(f"  target: openaerostruct's default e {within}: {verdict} ({100 * worst:.2f} %)")
+        worst = log.add(
+            "openaerostruct's default e / converged e - 1 (largest magnitude)",
+            float(np.max(np.abs(geometry["openaerostruct"][2] / reference - 1))),
+            "<=",
+            TARGET,
+        )
+        print(
+            f"  openaerostruct's default e within {100 * TARGET:g} % of converged: "
+            f"{worst.verdict()} ({100 * worst.value:.2f} %)"
+        )
 
     if args.no_mission:
+        log.save()
         return 0
     print(f"\nB738 sizing mission (setup + staged solves), {args.repeat} of each:")
     runs: dict[str, list[tuple[float, float, float]]] = {name: [] for name in names}
@@ -151,7 +161,10 @@ def main() -> int:
     for name in names:
         cpu, wall, fuel = medians[name]
         ratio = cpu / medians["vortex_lattice"][0]
+        if name != "vortex_lattice":
+            log.add(f"mission, CPU: {name} / vortex_lattice (median)", ratio)
         print(f"  {name:<28} {cpu:7.2f} {wall:7.2f}  {ratio:9.3f}  {fuel:13.1f}")
+    log.save()
     return 0
 
 

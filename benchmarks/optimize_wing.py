@@ -16,7 +16,7 @@ span and throttle constraints, SLSQP), flown by :class:`cdadt.adapter.drivers.op
 
 Printed per run: wall time (whole run, and the driver alone after the baseline's staged start),
 iterations, mission evaluations, gradient evaluations and the optimum; then the ratios against
-the targets (b) <= 1.5 x (a), (c) / (b) >= 10, (d) / (a) >= 3, on the driver time and on the
+the targets (b) <= 1.3 x (a), (c) / (b) >= 10, (d) / (a) >= 3, on the driver time and on the
 whole run. A run that does not converge is reported as such; its time still counts.
 """
 
@@ -39,12 +39,13 @@ import openmdao.api as om
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from mission_vortex_lattice import VLMDragPolarSizingAnalysis
+from ratios import RatioLog
 
 from cdadt.adapter.drivers.optimize import OptimizationResult, OptimizationStudy
 from cdadt.adapter.solve.study import Study
 from cdadt.cases import load_case, optimize_case_path
 
-TARGETS = (("b", "a", "<=", 1.5), ("c", "b", ">=", 10.0), ("d", "a", ">=", 3.0))
+TARGETS = (("b", "a", "<=", 1.3), ("c", "b", ">=", 10.0), ("d", "a", ">=", 3.0))
 
 
 def finite_difference_totals(problem: om.Problem) -> None:
@@ -145,15 +146,16 @@ def main() -> None:
         runs[label] = fly(label, args.maxiter)
         print(describe(runs[label]), flush=True)
     print("\nratios (driver time; whole run in brackets):")
+    log = RatioLog(__file__)
     for numerator, denominator, sense, target in TARGETS:
         if numerator in runs and denominator in runs:
             top, bottom = runs[numerator], runs[denominator]
-            ratio, whole = top.driver / bottom.driver, top.wall / bottom.wall
-            met = ratio <= target if sense == "<=" else ratio >= target
+            ratio = log.add(f"driver time: ({numerator}) / ({denominator})", top.driver / bottom.driver, sense, target)
             print(
-                f"  ({numerator}) / ({denominator}) = {ratio:7.2f}  [{whole:6.2f}]  target {sense} {target:g}"
-                f"  {'met' if met else 'NOT met'}"
+                f"  ({numerator}) / ({denominator}) = {ratio.value:7.2f}  [{top.wall / bottom.wall:6.2f}]  "
+                f"{ratio.verdict()}"
             )
+    log.save()
 
 
 if __name__ == "__main__":

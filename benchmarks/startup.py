@@ -26,6 +26,8 @@ import sys
 import time
 from dataclasses import dataclass
 
+from ratios import RatioLog
+
 TARGET = 1.15
 """Whole-process cost of ``cdadt run --model vortex_lattice`` over ``cdadt run``, at most."""
 
@@ -94,15 +96,21 @@ def main() -> int:
         )
     print()
     print(f"ratio {args.model} / parabolic_polar (target <= {TARGET}):")
+    log = RatioLog(__file__)
     for label, field in (("CPU", "cpu"), ("wall", "wall"), ("peak memory", "memory")):
         per_pair = [getattr(m, field) / getattr(p, field) for m, p in zip(model, polar, strict=True)]
         of_medians = statistics.median(getattr(m, field) for m in model) / statistics.median(
             getattr(p, field) for p in polar
         )
-        verdict = "" if field == "memory" else ("  ok" if statistics.median(per_pair) <= TARGET else "  ABOVE TARGET")
+        target = () if field == "memory" else ("<=", TARGET)
+        ratio = log.add(
+            f"whole process, {label}: {args.model} / parabolic_polar (median of pairs)",
+            statistics.median(per_pair),
+            *target,
+        )
         print(
-            f"  {label:<12} median of pairs {statistics.median(per_pair):.3f}  "
-            f"(pairs {', '.join(f'{r:.3f}' for r in per_pair)}; ratio of medians {of_medians:.3f}){verdict}"
+            f"  {label:<12} median of pairs {ratio.value:.3f}  "
+            f"(pairs {', '.join(f'{r:.3f}' for r in per_pair)}; ratio of medians {of_medians:.3f})  {ratio.verdict()}"
         )
 
     completed = subprocess.run(
@@ -113,6 +121,7 @@ def main() -> int:
         f"discovery (installed_models(), {completed[1]} models): {completed[0]} s CPU; "
         f"engines imported: {completed[2].replace(',', ', ') if completed[2] != '-' else 'none'}"
     )
+    log.save()
     return 0
 
 

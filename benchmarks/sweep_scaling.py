@@ -36,6 +36,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from ratios import RatioLog
+
 os.environ["OPENMDAO_REPORTS"] = "0"
 MISSION_RESULTS = ("mtow_kg", "oew_kg", "block_fuel_kg", "total_fuel_kg", "tofl_m")
 
@@ -138,19 +140,32 @@ def main() -> None:
             f"{cpu / points / mission_cpu:.2f} x one mission's CPU); "
             f"{document['failed']} failed"
         )
-    speedup = serial_wall / parallel_wall
-    print(f"speedup on {args.ranks} ranks: {speedup:.2f} (target >= 1.7)  efficiency {speedup / args.ranks:.0%}")
+    log = RatioLog(__file__)
+    speedup = log.add(
+        f"speedup on {args.ranks} ranks: serial wall / parallel wall", serial_wall / parallel_wall, ">=", 1.7
+    )
+    print(
+        f"speedup on {args.ranks} ranks: {speedup.value:.2f} ({speedup.verdict()})  "
+        f"efficiency {speedup.value / args.ranks:.0%}"
+    )
     print(
         f"CPU cost of going parallel: {parallel_cpu / serial_cpu:.2f} x the serial run's CPU time "
         f"(what {args.ranks} ranks would cost on idle cores; the wall-time speedup above also depends on the load)"
     )
     # A point warm-starts from a neighbour on its rank, which the split decides: the mission's numbers
     # then agree with the serial run's to the Newton tolerance, not bit for bit.
+    difference = log.add(
+        f"{args.ranks} ranks against 1: largest relative difference of the mission results",
+        largest_difference(parallel, serial),
+        "<=",
+        1e-8,
+    )
     print(
         f"records agree: inputs, span and flags identical {others(serial) == others(parallel)}; mission results "
-        f"to {largest_difference(parallel, serial):.1e} relative (target <= 1e-8)"
+        f"to {difference.value:.1e} relative ({difference.verdict()})"
     )
     print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    log.save()
 
 
 if __name__ == "__main__":

@@ -31,6 +31,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from ratios import RatioLog
+
 os.environ["OPENMDAO_REPORTS"] = "0"
 COMPARED = ("block_fuel_kg", "tofl_m", "mtow_kg")
 
@@ -85,6 +87,7 @@ def main() -> None:
     parser.add_argument("--ranks", default="1,2", help="comma-separated rank counts (default 1,2)")
     args = parser.parse_args()
     print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}  ({os.cpu_count()} CPUs)")
+    log = RatioLog(__file__)
     for ranks in (int(text) for text in args.ranks.split(",")):
         runs = {}
         for label, cold in (("cold", True), ("warm", False)):
@@ -104,13 +107,20 @@ def main() -> None:
             runs["cold"],
             runs["warm"],
         )
+        ratio = log.add(f"{ranks} rank(s), per-point wall: warm / cold", warm_point / cold_point, "<=", 0.5)
+        difference = log.add(
+            f"{ranks} rank(s), warm against cold: largest relative difference in {', '.join(COMPARED)}",
+            largest_difference(warm_doc, cold_doc),
+            "<=",
+            1e-8,
+        )
         print(
-            f"{ranks} rank(s), warm / cold: per-point wall {warm_point / cold_point:.2f} (target <= 0.5), "
+            f"{ranks} rank(s), warm / cold: per-point wall {ratio.value:.2f} ({ratio.verdict()}), "
             f"median point {warm_median / cold_median:.2f}, CPU {warm_cpu / cold_cpu:.2f}; "
-            f"largest relative difference in {', '.join(COMPARED)}: {largest_difference(warm_doc, cold_doc):.1e} "
-            f"(target <= 1e-8)"
+            f"largest relative difference in {', '.join(COMPARED)}: {difference.value:.1e} ({difference.verdict()})"
         )
     print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    log.save()
 
 
 if __name__ == "__main__":

@@ -24,6 +24,8 @@ from importlib import resources
 
 os.environ["OPENMDAO_REPORTS"] = "0"  # before OpenMDAO is imported
 
+from ratios import RatioLog
+
 from cdadt.adapter import Study
 from cdadt.adapter.mission.engine_surrogate import install_engine_deck
 from cdadt.cases import load_case
@@ -78,13 +80,20 @@ def main() -> None:
         line = ", ".join(f"{k} {times[k][-1][0]:.2f} s wall / {times[k][-1][1]:.2f} s cpu" for k in KINDS)
         print(f"repetition {repetition + 1}/{args.repeat}: {line}")
 
+    log = RatioLog(__file__)
     for index, clock in enumerate(("wall", "cpu")):
         median = {kind: statistics.median(t[index] for t in times[kind]) for kind in KINDS}
-        ratio = median["trimmed"] / median["untrimmed"]
+        ratio = log.add(
+            f"mission, {clock}: trimmed / untrimmed (median)",
+            median["trimmed"] / median["untrimmed"],
+            "<=",
+            TARGET_RATIO,
+        )
         print(f"\n{clock} time, median of {args.repeat}:")
         for kind in KINDS:
             print(f"  {kind:10s} {median[kind]:8.2f} s")
-        print(f"  trimmed / untrimmed {ratio:8.3f}  target <= {TARGET_RATIO}")
+        print(f"  trimmed / untrimmed {ratio.value:8.3f}  {ratio.verdict()}")
+    log.save()
 
 
 if __name__ == "__main__":

@@ -7,8 +7,9 @@
 
 Run it before ``sphinx-build``: the page includes what this writes. Every number on the page
 comes from here; nothing is pasted. The sections (in ``verification_missions.py``,
-``verification_models.py``, ``verification_wave.py`` and ``verification_trim.py`` beside this
-script, their shared constants and helpers in ``verification_common.py``):
+``verification_models.py``, ``verification_wave.py``, ``verification_trim.py`` and
+``verification_performance.py`` beside this script, their shared constants and helpers in
+``verification_common.py``):
 
 parity
     OpenConcept's ``B738_sizing`` example and the cdadt study of the shipped B738 case with
@@ -41,6 +42,9 @@ trim
     wing; the trimmed B738's block-fuel totals against central differences; trimmed against
     untrimmed missions of the polar, the lattice and the buildup; and the ``b738_wing`` optimum
     with the lattice beside the trimmed ``b738_trim_wing`` one.
+performance
+    The benchmarks' ratios against their targets, from each benchmark's last recorded run
+    (``benchmarks/_results/``; the benchmarks themselves are run by hand).
 """
 
 from __future__ import annotations
@@ -83,6 +87,7 @@ from verification_models import (
     section_polars,
     section_step_study,
 )
+from verification_performance import section_performance
 from verification_trim import section_trim
 from verification_wave import section_drag_rise, section_korn_oas
 
@@ -175,6 +180,7 @@ SECTIONS: dict[str, Callable[[Context], None]] = {
     "buildup_mission": section_buildup_mission,
     "optimize": section_optimize,
     "trim": section_trim,
+    "performance": section_performance,
     "provenance": section_provenance,
     "conformance": section_conformance,
 }

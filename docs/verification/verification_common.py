@@ -74,6 +74,7 @@ OUTPUTS: dict[str, tuple[str, ...]] = {
         "trim.inc",
         "trim_optimize.inc",
     ),
+    "performance": ("performance.csv", "performance.inc"),
     "provenance": ("provenance.inc",),
     "conformance": ("conformance_coverage.csv", "conformance_evaluations.csv", "conformance.inc"),
 }
@@ -88,6 +89,7 @@ QUICK_SECTIONS = (
     "mach",
     "korn_oas",
     "drag_rise",
+    "performance",
     "provenance",
     "conformance",
 )
