@@ -141,7 +141,7 @@ def test_a_cache_trained_elsewhere_is_replaced_by_the_shipped_deck(tmp_path):
 
 
 def test_the_deck_is_stored_uncompressed_and_a_deflated_copy_is_rewritten(tmp_path):
-    # Every engine of every mission reads the cache; inflating it cost about a second a mission.
+    # Every engine of every mission reads the cache; inflating it cost about 0.35 s a mission.
     import zipfile
 
     install_engine_deck(tmp_path)

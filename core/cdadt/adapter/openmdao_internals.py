@@ -94,9 +94,10 @@ class AcceptEveryStep(om.ArmijoGoldsteinLS):
     search: every step that evaluates is accepted, as ``BoundsEnforceLS`` would accept it.
 
     A search of the base class starts by evaluating the model's residuals at the current point,
-    for the decrease test's reference norm. Newton evaluated them there just before, and nothing
-    in between changes the outputs or the residuals, so that evaluation is skipped (on the B738
-    mission it was one of the three whole-model evaluations of every Newton iteration): the
+    for the decrease test's reference norm. As a ``NewtonSolver``'s line search (its only use
+    here), Newton evaluated them there just before, and its linearization and linear solve in
+    between change neither the outputs nor the residuals, so that evaluation is skipped (on the
+    B738 mission it was one of the three whole-model evaluations of every Newton iteration): the
     norm is read from the residuals as they are.
     """
 

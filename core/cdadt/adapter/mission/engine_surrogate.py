@@ -159,8 +159,8 @@ def _write_atomically(path: Path, arrays: dict[str, np.ndarray]) -> None:
     handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(handle, "wb") as file:
-            # Stored, not deflated: every engine of every mission loads the cache (~17 MB per
-            # output), and inflating it cost about a second per mission.
+            # Stored, not deflated: every engine of every mission loads the cache (about 6 MB per
+            # output, 36 loads a mission), and inflating it cost about 0.35 s a mission.
             np.savez(file, **arrays)
         os.replace(temporary, path)
     except BaseException:
