@@ -69,6 +69,7 @@ os.environ["OPENMDAO_REPORTS"] = "0"
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from verification_common import (
+    CONFORMANCE_MODELS,
     OUTPUT_DIR,
     OUTPUTS,
     QUICK_SECTIONS,
@@ -91,7 +92,7 @@ from verification_performance import section_performance
 from verification_trim import section_trim
 from verification_wave import section_drag_rise, section_korn_oas
 
-__all__ = ["OUTPUTS", "QUICK_SECTIONS", "SECTIONS", "SHIPPED_MODELS", "Context", "main"]
+__all__ = ["CONFORMANCE_MODELS", "OUTPUTS", "QUICK_SECTIONS", "SECTIONS", "SHIPPED_MODELS", "Context", "main"]
 
 # --------------------------------------------------------------------------- provenance
 
@@ -136,7 +137,7 @@ def section_conformance(context: Context) -> None:
     from cdadt.conformance.outcomes import COVERAGE_NAMES
     from cdadt.plugins import get_model
 
-    names = SHIPPED_MODELS[:1] if context.quick else SHIPPED_MODELS  # --quick: the polar alone
+    names = CONFORMANCE_MODELS[:1] if context.quick else CONFORMANCE_MODELS  # --quick: the polar alone
     reports = {name: run_checks(get_model(name)) for name in names}
     write_csv(
         context.path("conformance_coverage.csv"),

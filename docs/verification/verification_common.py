@@ -22,7 +22,13 @@ from cdadt.models import FlightCondition, TrapezoidalPlanform
 OUTPUT_DIR = Path(__file__).resolve().parent / "_generated"
 
 SHIPPED_MODELS = ("parabolic_polar", "vortex_lattice", "korn_wave", "viscous_lift")
-"""The models this repository ships; each gets a gradient-accuracy table."""
+"""The models this repository ships that get a gradient-accuracy table."""
+
+CONFORMANCE_MODELS = (*SHIPPED_MODELS, "openaerostruct")
+"""Every model this repository ships, each run through the whole conformance suite.
+
+openaerostruct's run alone is about 8 min of one core; ``--quick`` runs the polar's only.
+"""
 
 OPTIMIZED_MODELS = ("parabolic_polar", "vortex_lattice", "vortex_lattice+korn_wave+viscous_lift")
 """The models the b738_wing optimization is run with: the two wing models and the shipped buildup."""
