@@ -22,6 +22,7 @@ from cdadt.adapter.mission.engine_surrogate import (
 )
 
 
+@pytest.mark.slow
 def test_importing_the_adapter_prints_nothing():
     completed = subprocess.run(
         [sys.executable, "-c", "import cdadt.adapter"], capture_output=True, text=True, check=False
@@ -127,6 +128,7 @@ def test_the_shipped_deck_is_installed_once_and_loaded_without_training(tmp_path
     assert np.allclose(surrogate.predict(x[:5]).ravel(), y[:5].ravel(), rtol=1e-4)
 
 
+@pytest.mark.slow
 def test_a_cache_trained_elsewhere_is_replaced_by_the_shipped_deck(tmp_path):
     install_engine_deck(tmp_path)
     path = tmp_path / "cfm56thrust_trained.zip"
@@ -140,6 +142,7 @@ def test_a_cache_trained_elsewhere_is_replaced_by_the_shipped_deck(tmp_path):
     assert engine_surrogate._holds_shipped_deck(tmp_path, engine_surrogate._shipped_deck())
 
 
+@pytest.mark.slow
 def test_the_deck_is_stored_uncompressed_and_a_deflated_copy_is_rewritten(tmp_path):
     # Every engine of every mission reads the cache; inflating it cost about 0.35 s a mission.
     import zipfile
@@ -166,6 +169,7 @@ def test_the_deck_is_not_installed_for_other_engine_data(tmp_path, monkeypatch):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_export_writes_what_install_reads(tmp_path):
     installed = tmp_path / "cache"
     installed.mkdir()

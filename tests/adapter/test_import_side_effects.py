@@ -5,6 +5,8 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import pytest
+
 PROBE = """
 import sys, warnings
 # The libraries cdadt imports add warning filters of their own when imported: import them first.
@@ -18,6 +20,7 @@ assert warnings.showwarning is show and sys.stdout is stdout and sys.stderr is s
 """
 
 
+@pytest.mark.slow
 def test_importing_every_part_of_cdadt_changes_no_process_wide_state():
     completed = subprocess.run([sys.executable, "-c", PROBE], capture_output=True, text=True, check=False)
     assert completed.returncode == 0, completed.stderr

@@ -60,6 +60,7 @@ def _lattice():
     [(lambda: CAMBERED_POLAR, None), (lambda: CAMBERED_POLAR, TailSettings(downwash_gradient=0.4)), (_lattice, None)],
     ids=["polar", "polar-given-downwash", "lattice"],
 )
+@pytest.mark.slow
 def test_partials_match_finite_differences_and_undeclared_ones_are_zero(make, tail):
     problem = _problem(make(), tail)
     with warnings.catch_warnings():

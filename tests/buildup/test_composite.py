@@ -248,6 +248,7 @@ def cdadt(*args):
     )
 
 
+@pytest.mark.slow
 def test_cdadt_check_checks_a_composite_in_its_worker():
     out = cdadt("check", "parabolic_polar+viscous_lift", "--json", "--strict")
     assert out.returncode == 0, out.stdout + out.stderr

@@ -67,6 +67,7 @@ def commands(case: str, model: list[str], settings: list[str]) -> dict[str, list
     ],
     ids=["--model drops the increments", "the case's buildup", "options reach the new base", "--set model={}"],
 )
+@pytest.mark.slow
 def test_every_mission_command_flies_the_model_the_loader_names(cdadt, flown, model, settings, expected):
     loaded = load(BUILDUP, model=model[1] if model else None, settings=settings)
     if expected is None:

@@ -266,6 +266,7 @@ def outcome(model):
     ],
     ids=lambda value: value.__name__ if isinstance(value, type) else None,
 )
+@pytest.mark.slow
 def test_each_new_defect_is_caught_by_its_check_only(model, failing, warning, phrase):
     failed, warned, results = outcome(model)
     messages = {name: result.message for name, result in results.items()}
@@ -274,6 +275,7 @@ def test_each_new_defect_is_caught_by_its_check_only(model, failing, warning, ph
     assert all(phrase in messages[check] for check in failing | warning), messages
 
 
+@pytest.mark.slow
 def test_a_noisy_model_is_one_report_and_the_others_name_determinism():
     _, _, results = outcome(TinyNoise)
     dependent = [r for r in results.values() if r.status == "skipped"]
@@ -371,6 +373,7 @@ def test_the_panel_respects_a_stated_envelope():
         assert np.all(wing.condition.mach <= 0.5) and np.all(wing.condition.CL >= 0.1)
 
 
+@pytest.mark.slow
 def test_a_model_refusing_outside_its_stated_envelope_passes():
     failed, _, results = outcome(RefusesHighAspectRatio)
     assert failed, "without an envelope the refusal on the AR 18 wing is an error"
@@ -378,6 +381,7 @@ def test_a_model_refusing_outside_its_stated_envelope_passes():
     assert not failed and not warned, {name: r.message for name, r in results.items() if r.status != "passed"}
 
 
+@pytest.mark.slow
 def test_a_stated_envelope_keeps_the_physics_check_inside_it():
     failed, warned, results = outcome(EnvelopedCorrelation)
     assert not failed and not warned, {name: r.message for name, r in results.items() if r.status != "passed"}
@@ -390,6 +394,7 @@ def test_unit_hint_names_both_directions_and_nothing_else():
     assert unit_hint(1.1, 1.0) == "" and unit_hint(0.0, 1.0) == ""
 
 
+@pytest.mark.slow
 def test_the_adapter_step_study_passes_a_rounded_drag_that_one_step_fails():
     wing = next(panel_wings()).planform
     condition = panel_condition()[1:4]
@@ -490,6 +495,7 @@ class ClassLevelIdentityCache(PolarLoads):
     ],
     ids=["MutatesLater", "TextKeyedStore", "ClassLevelIdentityCache"],
 )
+@pytest.mark.slow
 def test_later_mutation_and_an_identity_spelt_as_text_are_caught(model, check, phrase):
     failed, warned, results = outcome(model)
     assert failed == {check} and not warned, {name: r.message for name, r in results.items() if r.status != "passed"}

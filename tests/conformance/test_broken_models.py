@@ -231,6 +231,7 @@ def test_parabolic_polar_passes_every_check_without_warning():
     ],
     ids=lambda value: value.__name__ if isinstance(value, type) else None,
 )
+@pytest.mark.slow
 def test_each_broken_model_is_caught_by_its_check_only(model, failing, warning, phrase):
     failed, warned, messages = outcome(model)
     assert failed == failing, messages

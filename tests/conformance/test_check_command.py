@@ -8,6 +8,8 @@ import re
 import subprocess
 import sys
 
+import pytest
+
 from cdadt import __version__
 
 THIRD_PARTY = """
@@ -66,6 +68,7 @@ def cdadt(*args, path=None):
     )
 
 
+@pytest.mark.slow
 def test_check_parabolic_polar_json_passes_with_the_documented_shape():
     completed = cdadt("parabolic_polar", "--json")
     assert completed.returncode == 0, completed.stdout + completed.stderr
@@ -107,6 +110,7 @@ def test_check_parabolic_polar_json_passes_with_the_documented_shape():
     assert re.search(r"^\[[12]/2\] parabolic_polar: passed", completed.stderr, re.M), completed.stderr
 
 
+@pytest.mark.slow
 def test_crashing_models_are_reported_and_the_others_still_run(make_distribution):
     path = make_distribution(
         "third-party-models",
@@ -137,6 +141,7 @@ def test_crashing_models_are_reported_and_the_others_still_run(make_distribution
     assert document["checks_run"] == sum(len(entry["checks"]) for entry in document["models"])
 
 
+@pytest.mark.slow
 def test_warnings_fail_only_with_strict_and_the_summary_is_a_table(make_distribution):
     path = make_distribution("sweep-claimed", "1.0", {"models": "sweep_claimed"}, {"sweep_claimed": OVER_DECLARED})
     relaxed = cdadt("sweep_claimed", path=path)
@@ -176,6 +181,7 @@ def test_list_names_every_check_with_one_line():
     assert [entry["check"] for entry in listed] == list(check_ids()) and all(entry["description"] for entry in listed)
 
 
+@pytest.mark.slow
 def test_only_runs_the_named_checks_and_refuses_unknown_ids():
     completed = cdadt("parabolic_polar", "--only", "sparsity,gradient_accuracy", "--json")
     assert completed.returncode == 0, completed.stderr
@@ -210,6 +216,7 @@ def cdadt_models():
 """
 
 
+@pytest.mark.slow
 def test_each_declared_variant_is_a_model_entry_of_its_own_and_option_checks_one_configuration():
     completed = cdadt("viscous_lift", "--json")
     assert completed.returncode == 0, completed.stdout + completed.stderr
@@ -232,6 +239,7 @@ def test_each_declared_variant_is_a_model_entry_of_its_own_and_option_checks_one
     assert malformed.returncode == 1 and "--option" in malformed.stderr
 
 
+@pytest.mark.slow
 def test_an_option_without_a_declared_variant_fails_only_under_strict(make_distribution):
     path = make_distribution("scaled-polar", "1.0", {"models": "scaled_polar"}, {"scaled_polar": UNCHECKED_OPTION})
     relaxed = cdadt("scaled_polar", "--only", "option_variants", path=path)

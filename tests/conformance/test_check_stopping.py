@@ -89,6 +89,7 @@ def workers_gone_after(pids: Path, limit: float) -> float:
     return time.monotonic() - started
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("signum", "status"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_a_signal_to_the_parent_alone_stops_every_worker_at_once(make_distribution, tmp_path, signum, status):
     parent, pids = start_check(make_distribution, tmp_path)
@@ -107,6 +108,7 @@ def test_a_signal_to_the_parent_alone_stops_every_worker_at_once(make_distributi
     assert len(pids.read_text().split()) == 2  # and the third model never started
 
 
+@pytest.mark.slow
 def test_workers_stop_themselves_when_the_parent_is_killed(make_distribution, tmp_path):
     parent, pids = start_check(make_distribution, tmp_path)
     parent.kill()  # SIGKILL: the parent can clean nothing up

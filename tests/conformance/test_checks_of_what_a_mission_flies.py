@@ -228,6 +228,7 @@ def test_the_panel_spans_the_flown_envelope_and_an_envelope_narrows_it():
         assert np.all((wing.condition.CL >= 0.0) & (wing.condition.CL <= 1.2))
 
 
+@pytest.mark.slow
 def test_separation_drag_without_its_derivative_fails_at_takeoff_lift_and_its_twin_passes():
     failed, _, messages = outcome(SeparationDragWithoutItsDerivative)
     assert {"gradient_accuracy", "adapter_partials"} <= failed, messages
@@ -253,6 +254,7 @@ def test_each_check_reports_its_evaluations_and_the_report_its_coverage():
 # ---------------------------------------------------------------- between the samples
 
 
+@pytest.mark.slow
 def test_a_step_between_the_samples_fails_between_samples_only_and_a_smooth_ramp_passes():
     failed, warned, messages = outcome(StepBetweenTheSamples)
     assert not failed and warned == {"between_samples"}, messages
@@ -279,6 +281,7 @@ def test_a_zero_lift_drag_kept_in_the_workspace_fails_shared_state_and_the_plain
     [(CapsTheLift, "coefficients().CL is 1.6 where the condition asks for"), (NoisyMomentOnSlenderWings, "Cm")],
     ids=["CapsTheLift", "NoisyMomentOnSlenderWings"],
 )
+@pytest.mark.slow
 def test_a_lift_other_than_asked_and_a_noisy_moment_fail_reported_coefficients(model, phrase):
     failed, warned, messages = outcome(model)
     assert not failed and warned == {"reported_coefficients"}, messages
@@ -297,6 +300,7 @@ def test_a_file_written_in_the_working_directory_fails_isolation_and_is_not_left
     assert run_check(PolarLoads, check_isolation).status == "passed"
 
 
+@pytest.mark.slow
 def test_two_processes_sharing_a_scratch_file_fail_isolation():
     result = run_check(SharesAScratchFileBetweenProcesses, check_isolation)
     assert result.status == "warning", result.message

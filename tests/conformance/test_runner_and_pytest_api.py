@@ -88,6 +88,7 @@ def test_parabolic_polar_conforms(model, check):
     check(model)
 
 
+@pytest.mark.slow
 def test_under_pytest_an_unexpected_pass_fails_and_a_known_failure_is_xfailed(tmp_path):
     test_file = tmp_path / "test_author.py"
     test_file.write_text(

@@ -122,6 +122,7 @@ def test_a_declaration_changed_after_class_creation_is_a_contract_problem():
     assert "Later.ROLE must be 'complete' or 'increment', got 'addition'" in problems
 
 
+@pytest.mark.slow
 def test_the_cli_lists_the_incompatible_model_refuses_it_by_name_and_keeps_the_shipped_ones(future_and_plain):
     listed = run_cdadt("models", "--json", pythonpath=future_and_plain)
     assert listed.returncode == 1
@@ -189,6 +190,7 @@ def test_a_buildup_holds_its_parts_to_their_roles(name, message):
     assert get_model("vortex_lattice+korn_wave+viscous_lift").ROLE == "complete"
 
 
+@pytest.mark.slow
 def test_run_refuses_an_increment_at_once_with_the_fix():
     # "At once" is structural here (no mission is set up, no stage flown); its time is the
     # process start-up's, which benchmarks/startup.py measures.

@@ -39,6 +39,7 @@ def doctor(*args, pythonpath=None):
     )
 
 
+@pytest.mark.slow
 def test_doctor_is_healthy_on_the_test_environment():
     completed = doctor("--json")
     document = json.loads(completed.stdout)
@@ -60,6 +61,7 @@ def test_doctor_is_healthy_on_the_test_environment():
     assert table.returncode == 0 and table.stdout.rstrip().endswith("healthy"), table.stdout + table.stderr
 
 
+@pytest.mark.slow
 def test_an_incompatible_plugin_is_a_problem_with_its_fix(make_distribution):
     path = make_distribution("future-loads", "9.0", {"future": "future_doctor"}, {"future_doctor": FUTURE_MODEL})
     completed = doctor(pythonpath=path)

@@ -106,6 +106,7 @@ def circles(graph: dict[str, set[str]]) -> list[list[str]]:
     return found
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("package", ["cdadt.models", "cdadt.adapter", "cdadt.conformance", "cdadt.cli", "cdadt.cases"])
 def test_no_modules_import_each_other_in_a_circle(package):
     inside = {module: targets for module, targets in import_graph().items() if module.startswith(package)}
@@ -157,6 +158,7 @@ def test_finding_configuring_and_building_a_model_imports_no_engine():
     assert _engines_loaded_after(FIND_AND_BUILD) == []
 
 
+@pytest.mark.slow
 def test_evaluating_the_lattice_does_import_its_engine_so_the_check_can_fail():
     evaluate = FIND_AND_BUILD + (
         "from cdadt.models import FlightCondition\n"

@@ -108,6 +108,7 @@ def test_an_interrupt_swallowed_by_a_gc_callback_still_stops_the_command():
         assert "still running 5 s later" not in err, err  # raised again after the callback, not the last resort
 
 
+@pytest.mark.slow
 def test_an_interrupt_swallowed_by_a_bare_except_ends_the_process_after_the_grace_period():
     status, seconds, _, err = stop(start(STUBBORN_COMMAND), signal.SIGINT)
     assert status == 130, err
@@ -115,6 +116,7 @@ def test_an_interrupt_swallowed_by_a_bare_except_ends_the_process_after_the_grac
     assert "SIGINT: still running 5 s later, stopped" in err
 
 
+@pytest.mark.slow
 def test_a_json_command_ended_after_the_grace_period_still_prints_its_one_document():
     status, _, out, err = stop(start(STUBBORN_JSON_COMMAND), signal.SIGTERM)
     assert status == 143, err

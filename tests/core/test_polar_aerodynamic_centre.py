@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 
 from cdadt import cli
 from cdadt.cli.polar_command import CL_GRID
@@ -12,6 +13,7 @@ from cdadt.models import FlightCondition, TrapezoidalPlanform
 from cdadt.plugins import get_model
 
 
+@pytest.mark.slow
 def test_each_model_reports_its_aerodynamic_centre_or_null_without_moment_gradients(capsys):
     status = cli.main(["polar", "parabolic_polar", "vortex_lattice", "korn_wave", "--mach", "0.6", "--json"])
     out, err = capsys.readouterr()

@@ -40,6 +40,7 @@ def test_default_is_the_b738_cruise_and_the_polar_is_the_parabola(capsys):
     np.testing.assert_allclose(result["e"][1:], 0.801, rtol=1e-12)
 
 
+@pytest.mark.slow
 def test_models_side_by_side_on_a_given_wing(capsys):
     status, out, err = polar(
         capsys, "parabolic_polar", "vortex_lattice", "--wing", "60,12,35,0.3", "--mach", "0.6", "--e", "0.9", "--json"
@@ -60,6 +61,7 @@ def test_models_side_by_side_on_a_given_wing(capsys):
     np.testing.assert_allclose(lattice["CD"], expected, rtol=1e-12, atol=1e-15)
 
 
+@pytest.mark.slow
 def test_table_names_every_installed_model_by_default(capsys):
     status, out, err = polar(capsys)
     assert status == 0, err

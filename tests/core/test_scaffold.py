@@ -137,6 +137,7 @@ def test_the_running_interpreter_does_not_see_the_model():
         get_model(MODEL)
 
 
+@pytest.mark.slow
 def test_models_lists_it_from_its_own_distribution(installed_scaffold):
     python, _ = installed_scaffold
     out = run(python, "-m", "cdadt", "models", "--json")
@@ -157,6 +158,7 @@ def test_models_lists_it_from_its_own_distribution(installed_scaffold):
     ]
 
 
+@pytest.mark.slow
 def test_check_passes_in_the_venv(installed_scaffold):
     python, _ = installed_scaffold
     out = run(python, "-m", "cdadt", "check", MODEL, "--json", "--strict")
@@ -171,6 +173,7 @@ def test_check_passes_in_the_venv(installed_scaffold):
     assert document["checks_run"] == len(statuses) + 1 == len(check_ids())
 
 
+@pytest.mark.slow
 def test_generated_tests_pass_under_pytest(installed_scaffold):
     python, directory = installed_scaffold
     out = run(python, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-W", "error", "tests", cwd=directory)

@@ -75,6 +75,7 @@ def quick_run(tmp_path_factory, generate):
     return completed, output
 
 
+@pytest.mark.slow
 def test_quick_run_writes_exactly_the_declared_files_of_its_sections(quick_run, generate):
     completed, output = quick_run
     assert completed.returncode == 0, completed.stderr[-3000:]
@@ -164,6 +165,7 @@ def children_of(pid: int) -> set[int]:
     return found
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads processes from Linux's /proc")
 def test_the_sections_processes_end_when_the_generator_is_killed(tmp_path):
     import signal

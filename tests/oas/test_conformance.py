@@ -21,12 +21,14 @@ INCOMPRESSIBLE = OpenAeroStructLoads.configured(**ALONE, compressible=False)
 EXTRAPOLATED = OpenAeroStructLoads.configured(chordwise_panels=4, spanwise_panels=4, mach_samples=(0.0, 0.9))
 
 
+@pytest.mark.slow
 @pytest.mark.filterwarnings("error::cdadt.conformance.ConformanceWarning")
 @parametrize_with_checks([COARSE])
 def test_openaerostruct_conforms(model, check):
     check(model)
 
 
+@pytest.mark.slow
 @pytest.mark.filterwarnings("error::cdadt.conformance.ConformanceWarning")
 @parametrize_with_checks([INCOMPRESSIBLE])
 def test_incompressible_openaerostruct_conforms(model, check):
@@ -36,12 +38,14 @@ def test_incompressible_openaerostruct_conforms(model, check):
 WAVE = OpenAeroStructLoads.configured(**ALONE, compressible=False, with_wave=True)
 
 
+@pytest.mark.slow
 @pytest.mark.filterwarnings("error::cdadt.conformance.ConformanceWarning")
 @parametrize_with_checks([WAVE])
 def test_openaerostruct_with_wave_drag_conforms(model, check):
     check(model)
 
 
+@pytest.mark.slow
 @pytest.mark.filterwarnings("error::cdadt.conformance.ConformanceWarning")
 @parametrize_with_checks([EXTRAPOLATED])
 def test_extrapolated_openaerostruct_conforms(model, check):

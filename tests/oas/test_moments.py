@@ -41,6 +41,7 @@ def test_the_moment_polar_meets_openaerostructs_moment_between_and_beyond_the_sa
     assert abs(reference[3] - 1.0) < 2e-3  # OpenAeroStruct's strip-wise chord against the planform's
 
 
+@pytest.mark.slow
 def test_the_aerodynamic_centre_is_aft_of_the_quarter_chord_near_the_lattices(workspace):
     from cdadt_openavl import OpenAVLLoads
 

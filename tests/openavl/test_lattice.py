@@ -416,6 +416,7 @@ def _leftovers(private: Path) -> list[str]:
     return found
 
 
+@pytest.mark.slow
 def test_a_run_ended_by_sigterm_leaves_nothing_in_tmp(tmp_path):
     proc = _private_tmp(tmp_path, _SOLVING_CHILD.format(link=_LINK, wait=True))
     try:
@@ -435,6 +436,7 @@ def test_a_run_ended_by_sigterm_leaves_nothing_in_tmp(tmp_path):
     assert _leftovers(tmp_path / "tmp") == []
 
 
+@pytest.mark.slow
 def test_a_stale_link_left_by_another_process_is_removed_and_said(tmp_path):
     private = tmp_path / "tmp"
     private.mkdir()

@@ -59,6 +59,7 @@ def test_span_efficiency_offered_is_not_read(workspace):
     ],
     ids=["b738", "inverse-taper", "swept-high-ar"],
 )
+@pytest.mark.slow
 def test_gradients_match_central_differences(workspace, planform):
     wing = TrapezoidalPlanform(**planform)
     cd0 = np.array([0.02, 0.021, 0.022])
@@ -84,6 +85,7 @@ def test_gradients_match_central_differences(workspace, planform):
 @pytest.mark.parametrize(
     "planform", [B738, {"area": 30.0, "aspect_ratio": 5.0, "sweep": 0.0, "taper": 1.3}], ids=["b738", "low-ar"]
 )
+@pytest.mark.slow
 def test_drag_and_its_mach_derivative_match_a_direct_solve_at_any_mach(workspace, planform):
     # Between the Mach samples the reported CD must be the lattice's own (within 1e-6) and dCD/dM
     # its exact derivative (within 1e-4 of the derivative's scale; pointwise relative error is
@@ -180,6 +182,7 @@ def _rss_mb():
     raise RuntimeError("no VmRSS")
 
 
+@pytest.mark.slow
 def test_memory_stays_flat_over_500_geometry_changes():
     # The one memory test: optvl never frees a solver, so one per density must serve every geometry.
     model = OpenAVLLoads.configured(mach_samples=(0.0, 0.8))

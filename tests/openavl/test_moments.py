@@ -84,6 +84,7 @@ def test_section_camber_adds_the_datcom_moment_and_leaves_the_drag_bit_for_bit(w
     np.testing.assert_array_equal(gradients[1]["CL"], gradients[0]["CL"])
 
 
+@pytest.mark.slow
 def test_moment_gradients_cost_three_more_adjoints_only_when_asked(workspace):
     planform = TrapezoidalPlanform(124.0, 9.4, 24.0, 0.16)  # a geometry no other test solves
     condition = FlightCondition(CL=[0.5], mach=[0.6])

@@ -226,6 +226,7 @@ sys.exit(17)  # distinctive: an exit from inside optvl would give 0
 """
 
 
+@pytest.mark.slow
 def test_nastiest_inputs_through_the_model_in_a_child_process():
     proc = subprocess.run([sys.executable, "-c", _CHILD], capture_output=True, text=True, timeout=180)
     assert proc.returncode == 17, proc.stdout + proc.stderr
