@@ -75,7 +75,7 @@ def quick_run(tmp_path_factory, generate):
     return completed, output
 
 
-@pytest.mark.slow
+@pytest.mark.slow  # the quick run's subprocess, shared by the module
 def test_quick_run_writes_exactly_the_declared_files_of_its_sections(quick_run, generate):
     completed, output = quick_run
     assert completed.returncode == 0, completed.stderr[-3000:]
@@ -84,6 +84,7 @@ def test_quick_run_writes_exactly_the_declared_files_of_its_sections(quick_run, 
     assert set(completed.stdout.split()) == {str(output / name) for name in expected}
 
 
+@pytest.mark.slow  # the quick run's subprocess, shared by the module
 def test_quick_run_says_which_sections_it_skipped_and_runs_the_others(quick_run, generate):
     # The page builds from a quick run: a skipped section's tables and sentences say so.
     _, output = quick_run
@@ -93,6 +94,7 @@ def test_quick_run_says_which_sections_it_skipped_and_runs_the_others(quick_run,
             assert placeholder == (section not in generate.QUICK_SECTIONS), (section, name)
 
 
+@pytest.mark.slow  # the quick run's subprocess, shared by the module
 def test_quick_run_tables_are_rectangular_and_finite(quick_run):
     _, output = quick_run
     for table in output.glob("*.csv"):
@@ -108,6 +110,7 @@ def test_quick_run_tables_are_rectangular_and_finite(quick_run):
                     assert cell and "nan" not in cell.lower(), (table.name, row)
 
 
+@pytest.mark.slow  # the quick run's subprocess, shared by the module
 def test_quick_run_figures_are_png_and_snippets_have_text(quick_run):
     _, output = quick_run
     for figure in output.glob("*.png"):
@@ -116,6 +119,7 @@ def test_quick_run_figures_are_png_and_snippets_have_text(quick_run):
         assert snippet.read_text().strip(), snippet.name
 
 
+@pytest.mark.slow  # the quick run's subprocess, shared by the module
 def test_quick_gradient_tables_cover_every_declared_name(quick_run, generate):
     _, output = quick_run
     from cdadt.conformance.panel import CHECKED_NAMES
