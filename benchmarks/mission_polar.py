@@ -74,7 +74,9 @@ TARGET = 1.05
 """cdadt's mission at most 5 % dearer than OpenConcept's own (median CPU time)."""
 
 
-def report(label: str, reference: list[Stopwatch], cdadt: list[Stopwatch], log: RatioLog, target=None) -> None:
+def report(
+    label: str, reference: list[Stopwatch], cdadt: list[Stopwatch], log: RatioLog, target: float | None = None
+) -> None:
     print(label)
     for clock in ("cpu", "wall"):
         ref = [getattr(w, clock) for w in reference]
