@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from .._capture import FdCapture, gfortran_flushers
+from .adjoint import sensitivities
 from .errors import LatticeError, LatticeInputError
 from .inputs import (
     _SECTION_KEYS,
@@ -237,7 +238,7 @@ class LatticeEngine:
                 cl[i], cd[i], cm[i], cl_near[i] = forces["CLff"], forces["CDff"], forces["Cm"], forces["CL"]
                 if derivatives:
                     asked = (*funcs, "CL") if derivatives == 2 and i == lift_sample else funcs
-                    sens = slot.solver.execute_run_sensitivities(list(asked))
+                    sens = sensitivities(slot.solver, asked)
                     for func in asked:
                         grads[func][i] = self._flatten(sens[func])
             # An adjoint call with iysym=1 leaves the solver's CL reading half until the next
