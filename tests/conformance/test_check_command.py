@@ -59,8 +59,8 @@ def cdadt_models():
 """
 
 
-def cdadt(*args, path=None):
-    env = dict(os.environ)
+def cdadt(*args, path=None, **environment):
+    env = dict(os.environ, **environment)
     if path is not None:
         env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(path), env.get("PYTHONPATH", "")]))
     return subprocess.run(
@@ -111,7 +111,8 @@ def test_check_parabolic_polar_json_passes_with_the_documented_shape():
 
 
 @pytest.mark.slow
-def test_crashing_models_are_reported_and_the_others_still_run(make_distribution):
+def test_crashing_models_are_reported_and_the_others_still_run(make_distribution, tmp_path_factory):
+    temporary = tmp_path_factory.mktemp("system-temporary")
     path = make_distribution(
         "third-party-models",
         "1.0",
@@ -121,8 +122,10 @@ def test_crashing_models_are_reported_and_the_others_still_run(make_distribution
     # Named rather than all installed, so the run does not depend on which other models exist;
     # "third_party_missing" is the model the broken plugin would have provided.
     named = ["parabolic_polar", "third_party_polar", "third_party_segfault", "third_party_exit", "third_party_missing"]
-    completed = cdadt(*named, "--json", "--jobs", "2", path=path)
+    completed = cdadt(*named, "--json", "--jobs", "2", path=path, TMPDIR=str(temporary))
     assert completed.returncode == 1, completed.stderr
+    # The workers that died could not remove their working directories: the parent did.
+    assert list(temporary.iterdir()) == []
     document = json.loads(completed.stdout)
     models = {entry["model"]: entry for entry in document["models"]}
     assert set(models) == {*named[:-1], "third_party_missing", "(broken = missing_module_of_a_broken_plugin)"}

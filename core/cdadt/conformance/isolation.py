@@ -16,6 +16,7 @@ from __future__ import annotations
 import contextlib
 import json
 import math
+import os
 import queue
 import signal
 import subprocess
@@ -285,11 +286,21 @@ def _run_one(
         return run
     start = time.perf_counter()
     current, finished, timed_out = None, False, threading.Event()
-    with tempfile.TemporaryFile(mode="w+") as stderr:
+    # The worker's temporary directory is this process's to remove: a worker that crashes or is
+    # killed cannot remove its working directory or a model's scratch files itself.
+    with (
+        tempfile.TemporaryDirectory(prefix="cdadt-check-", ignore_cleanup_errors=True) as scratch,
+        tempfile.TemporaryFile(mode="w+") as stderr,
+    ):
         try:
             # stdin: a pipe never written to; the worker stops itself when it closes (this process gone).
             process = workers.start(
-                _command(target, checks), stdout=subprocess.PIPE, stderr=stderr, text=True, stdin=subprocess.PIPE
+                _command(target, checks),
+                stdout=subprocess.PIPE,
+                stderr=stderr,
+                text=True,
+                stdin=subprocess.PIPE,
+                env={**os.environ, "TMPDIR": scratch},
             )
         except _StoppedError:
             events.put((_UNIT_FINISHED, run.label, (unit, run)))
