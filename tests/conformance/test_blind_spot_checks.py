@@ -1,4 +1,8 @@
-"""The checks that close the blind spots: mutation, coverage, identity, one report per mistake, physics."""
+"""The checks that close the blind spots: mutation, coverage, identity, one report per mistake, physics.
+
+OpenMDAO and the adapter are imported in the tests that use them: the isolation check imports
+this module in two processes of its own for every broken model it is run on.
+"""
 
 from __future__ import annotations
 
@@ -6,11 +10,8 @@ import math
 from types import MappingProxyType
 
 import numpy as np
-import openmdao.api as om
 import pytest
 
-from cdadt.adapter import AerodynamicLoadsComp
-from cdadt.adapter.conformance_partials import compare_drag_partials
 from cdadt.cases import load_case
 from cdadt.conformance import run_checks
 from cdadt.conformance.adapter_checks import ADAPTER_RTOL, partial_errors
@@ -293,6 +294,10 @@ def test_a_write_attempt_is_reported_once():
 
 
 def test_the_adapter_hands_the_model_a_read_only_copy_of_cd0():
+    import openmdao.api as om
+
+    from cdadt.adapter import AerodynamicLoadsComp
+
     seen = []
 
     class Spy(PolarLoads):
@@ -316,6 +321,10 @@ def test_the_adapter_hands_the_model_a_read_only_copy_of_cd0():
 
 
 def test_a_mutating_model_cannot_change_the_mission_input():
+    import openmdao.api as om
+
+    from cdadt.adapter import AerodynamicLoadsComp
+
     problem = om.Problem(reports=False)
     component = AerodynamicLoadsComp(num_nodes=2, model=MutatesZeroLiftDrag)
     problem.model.add_subsystem("loads", component, promotes=["*"])
@@ -396,6 +405,8 @@ def test_unit_hint_names_both_directions_and_nothing_else():
 
 @pytest.mark.slow
 def test_the_adapter_step_study_passes_a_rounded_drag_that_one_step_fails():
+    from cdadt.adapter.conformance_partials import compare_drag_partials
+
     wing = next(panel_wings()).planform
     condition = panel_condition()[1:4]
     references = {"ac|aero|polar|e": 0.8, "CD0": 0.02, "fltcond|CL": 0.8, "ac|geom|wing|AR": 9.45}
