@@ -254,7 +254,7 @@ def cdadt(*args, cwd):
 
 
 def test_cli_exits_4_when_the_optimizer_stops_short_and_json_is_one_object(tmp_path):
-    completed = cdadt("--json", "--set", "optimize.driver.maxiter=1", cwd=tmp_path)
+    completed = cdadt("--json", "--set", "optimize.driver.maxiter=1", "--set", SMALL, cwd=tmp_path)
     assert completed.returncode == 4, completed.stderr
     result = json.loads(completed.stdout)
     assert result["success"] is False and "Iteration limit" in result["message"]

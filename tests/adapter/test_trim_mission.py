@@ -15,6 +15,7 @@ CG = "ac|trim|cg_mac"
 WING_AND_CG = ("ac|geom|wing|S_ref", "ac|geom|wing|AR", "ac|geom|wing|c4sweep", "ac|geom|wing|taper", CG)
 WING_AND_E = ("ac|geom|wing|S_ref", "ac|geom|wing|AR", "ac|aero|polar|e")
 CAMBERED = {"name": "parabolic_polar", "cm0": -0.02, "x_ac": 0.34}
+CAMBERED_LATTICE = {"name": "vortex_lattice", "section_cm0": -0.03}
 
 
 def _case(trim: dict | None, nodes: int = 3):
@@ -24,6 +25,30 @@ def _case(trim: dict | None, nodes: int = 3):
     if trim is not None:
         table["trim"] = trim
     return parse_case(table, "trimmed.toml" if trim else "untrimmed.toml")
+
+
+def _lattice_case(model: dict, trim: dict | None):
+    table = read_case_table()
+    table["model"] = dict(model)
+    table["mission"]["num_nodes"] = 3
+    if trim is not None:
+        table["trim"] = trim
+    return parse_case(table, "lattice.toml")
+
+
+@pytest.fixture(scope="module")
+def fly_lattice():
+    """Return ``fly(model, trim) -> (study, result)``: each lattice case flown once in this module."""
+    flown = {}
+
+    def fly(model: dict, trim: dict | None = None):
+        key = json.dumps([model, trim], sort_keys=True)
+        if key not in flown:
+            study = Study(_lattice_case(model, trim))
+            flown[key] = study, study.run()
+        return flown[key]
+
+    return fly
 
 
 @pytest.fixture(scope="module")
@@ -121,19 +146,11 @@ def test_cdadt_run_json_of_the_shipped_trimmed_case_reports_the_trim_block(cdadt
 @pytest.mark.slow
 @pytest.mark.parametrize(
     "model",
-    [{"name": "vortex_lattice", "section_cm0": -0.03}, {"name": "vortex_lattice", "add": [{"name": "korn_wave"}]}],
+    [CAMBERED_LATTICE, {"name": "vortex_lattice", "add": [{"name": "korn_wave"}]}],
     ids=["lattice", "lattice-buildup"],
 )
-def test_trimmed_against_untrimmed_with_the_lattice_and_a_buildup(model):
-    flown = {}
-    for trim in (None, {"cg": 0.30}):
-        table = read_case_table()
-        table["model"] = dict(model)
-        table["mission"]["num_nodes"] = 3
-        if trim is not None:
-            table["trim"] = trim
-        flown[trim is not None] = Study(parse_case(table, "lattice.toml")).run()
-    untrimmed, trimmed = flown[False], flown[True]
+def test_trimmed_against_untrimmed_with_the_lattice_and_a_buildup(model, fly_lattice):
+    (_, untrimmed), (_, trimmed) = fly_lattice(model), fly_lattice(model, {"cg": 0.30})
     assert untrimmed.converged and trimmed.converged
     # the swept wing's aerodynamic centre lies aft of the CG: the tail pulls down, trim costs fuel and field
     assert trimmed.trim["tail_CL"][1] < 0.0 and trimmed.trim["trim_drag_counts"] > 0.0
@@ -142,13 +159,11 @@ def test_trimmed_against_untrimmed_with_the_lattice_and_a_buildup(model):
 
 
 @pytest.mark.slow
-def test_trimmed_lattice_block_fuel_totals_match_finite_differences_for_the_wing_and_the_cg(block_fuel_totals):
-    # every step of the difference is a new lattice: about a minute and a half at 3 nodes
-    table = read_case_table()
-    table["model"] = {"name": "vortex_lattice", "section_cm0": -0.03}
-    table["mission"]["num_nodes"] = 3
-    table["trim"] = {"cg": 0.30}
-    study = Study(parse_case(table, "lattice.toml"))
-    assert study.run().converged
+def test_trimmed_lattice_block_fuel_totals_match_finite_differences_for_the_wing_and_the_cg(
+    fly_lattice, block_fuel_totals
+):
+    # every step of the difference is a new lattice; the comparison above reads only the result
+    study, result = fly_lattice(CAMBERED_LATTICE, {"cg": 0.30})
+    assert result.converged
     _, errors = block_fuel_totals(study.problem, wrt=WING_AND_CG)
     assert max(errors.values()) < 1e-5, errors

@@ -12,6 +12,8 @@ import time
 
 import pytest
 
+THREE_NODES = ("--set", "mission.num_nodes=3")
+
 # A command whose time goes mostly into a garbage-collector callback, as a vortex_lattice run's
 # does into JAX's: Python reports a KeyboardInterrupt raised there as "ignored" and carries on.
 SWALLOWING_COMMAND = """
@@ -149,12 +151,12 @@ def test_an_inherited_ignored_sigint_stays_ignored():
 
 @pytest.mark.slow
 def test_ctrl_c_stops_a_vortex_lattice_run_at_every_stage():
-    """A real run, interrupted at set-up and in each stage of the staged start."""
+    """A real run (3 nodes per phase), interrupted at set-up and in each stage of the staged start."""
     pytest.importorskip("cdadt_openavl")
     moments = ("setting up the mission", "stage 1/3", "stage 2/3", "stage 3/3")
     for moment in moments:
         process = subprocess.Popen(
-            [sys.executable, "-m", "cdadt", "run", "--model", "vortex_lattice", "--json"],
+            [sys.executable, "-m", "cdadt", "run", "--model", "vortex_lattice", *THREE_NODES, "--json"],
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             text=True,
