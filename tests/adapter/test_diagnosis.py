@@ -16,6 +16,12 @@ from cdadt.adapter.solve.diagnosis import BoundWatch, diagnose
 from cdadt.adapter.solve.linesearch import BacktrackOnAnalysisError
 
 
+@pytest.fixture(autouse=True)
+def _working_directory(tmp_path, monkeypatch):
+    """Run each test in its own directory: OpenMDAO writes the ExecComps' colorings to ``<problem>_out`` there."""
+    monkeypatch.chdir(tmp_path)
+
+
 class Arctan(om.ImplicitComponent):
     """R(x) = atan(x - 3): Newton from 0 overshoots to 12.5, where the guard refuses."""
 
