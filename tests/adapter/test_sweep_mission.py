@@ -1,9 +1,10 @@
 """``cdadt sweep`` flying real missions, as a user runs it: serially, on 2 MPI ranks, killed and resumed.
 
 One small design over S_ref x AR, from a case file's ``[sweep]`` section (an explicit list of
-three wings, 3 nodes per phase; the 60 m² wing cannot climb: its throttle sits at the 1.05 bound),
-is flown serially once; the 2-rank run and the killed-then-resumed run must give the same numbers
-(to the Newton tolerance: a point warm-starts from a neighbour on its rank, which the split decides).
+three wings, 3 nodes per phase, 10 Newton iterations a stage; the 60 m² wing cannot climb: its
+throttle sits at the 1.05 bound), is flown serially once; the 2-rank run and the
+killed-then-resumed run must give the same numbers (to the Newton tolerance: a point
+warm-starts from a neighbour on its rank, which the split decides).
 """
 
 from __future__ import annotations
@@ -29,6 +30,9 @@ pytestmark = pytest.mark.slow
 CASE = """
 [mission]
 num_nodes = 3
+
+[solver]
+maxiter = 10  # the wing that cannot climb gives up sooner; the others converge in fewer
 
 [sweep]
 design = "list"
