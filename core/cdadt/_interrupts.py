@@ -87,9 +87,17 @@ class StopState:
         timer.start()
 
     def request_stop(self, signum: int = signal.SIGTERM) -> None:
-        """Stop the process as if it had received ``signum``; callable from any thread."""
+        """Stop the process as if it had received ``signum``; callable from any thread.
+
+        The signal itself is sent to the main thread, so that a blocking call there (a sleep, a
+        wait on a pipe) returns to run the handler, as it would for a signal from outside.
+        """
         self.arm(signum)
-        _thread.interrupt_main(signum)
+        main = threading.main_thread().ident
+        if hasattr(signal, "pthread_kill") and main is not None:
+            signal.pthread_kill(main, signum)
+        else:  # no POSIX threads' signals: the handler runs once the main thread is back in Python
+            _thread.interrupt_main(signum)
 
     def _force_exit(self) -> None:
         assert self.received is not None

@@ -56,11 +56,16 @@ def alive(pid: int) -> bool:
 
 
 def start_check(make_distribution, tmp_path) -> tuple[subprocess.Popen[str], Path]:
-    """Start ``cdadt check`` on three sleepers, two at a time; return once both workers hang."""
+    """Start ``cdadt check`` on three sleepers, two at a time; return once both workers hang.
+
+    Its temporary directory is ``tmp_path / "temporary"``, empty at the start.
+    """
     path = make_distribution("sleepers", "1.0", {"models": "sleepers"}, {"sleepers": SLEEPERS})
     pids = tmp_path / "pids.txt"
+    (tmp_path / "temporary").mkdir()
     env = {
         **os.environ,
+        "TMPDIR": str(tmp_path / "temporary"),
         "CDADT_TEST_PIDS": str(pids),
         "PYTHONPATH": os.pathsep.join(filter(None, [str(path), os.environ.get("PYTHONPATH", "")])),
     }
@@ -106,6 +111,7 @@ def test_a_signal_to_the_parent_alone_stops_every_worker_at_once(make_distributi
     assert time.monotonic() - sent < 8
     assert workers_gone_after(pids, 2.0) < 2.0
     assert len(pids.read_text().split()) == 2  # and the third model never started
+    assert list((tmp_path / "temporary").iterdir()) == []
 
 
 @pytest.mark.slow
@@ -113,7 +119,9 @@ def test_workers_stop_themselves_when_the_parent_is_killed(make_distribution, tm
     parent, pids = start_check(make_distribution, tmp_path)
     parent.kill()  # SIGKILL: the parent can clean nothing up
     parent.communicate()
-    assert workers_gone_after(pids, 10) < 10
+    # Each worker unwinds at once (its model's sleep interrupted) and removes what the parent made for it.
+    assert workers_gone_after(pids, 10) < 2.0
+    assert list((tmp_path / "temporary").iterdir()) == []
 
 
 @pytest.mark.parametrize("text", ["0", "-5", "nan", "inf", "-inf", "soon"])

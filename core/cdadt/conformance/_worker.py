@@ -13,6 +13,10 @@ standard error by redirecting file descriptor 1, so they cannot corrupt that str
 
 ``--list`` prints the installed models instead (optionally of one entry point only).
 
+``cdadt check`` gives the worker a temporary directory of its own (``TMPDIR``, named by
+``--scratch``) and removes it when the worker has ended, however it ended; if the parent is gone
+first, the worker removes it on its way out.
+
 SIGINT and SIGTERM stop the worker after it has unwound (:mod:`cdadt._interrupts`), so a model's
 cleanup runs. When a model's worker has a pipe for standard input, as ``cdadt check`` gives it, its end means the parent
 is gone, however it died: the worker then stops as if sent SIGTERM.
@@ -24,6 +28,7 @@ import argparse
 import faulthandler
 import json
 import os
+import shutil
 import signal
 import stat
 import sys
@@ -146,26 +151,35 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--only", nargs="+", metavar="ID", help="run only these checks (ids), in suite order")
     parser.add_argument("--option", action="append", default=[], metavar="NAME=VALUE", help="check so configured")
     parser.add_argument("--case", help="check the model as this case configures it, where its mission flies")
+    parser.add_argument(
+        "--scratch", help="the temporary directory cdadt check made for this run; removed here if cdadt check is gone"
+    )
     args = parser.parse_args(argv)
     if not args.list and not args.model and not args.case:
         parser.error("give a model name, --case or --list")
     faulthandler.enable()  # a native crash leaves its Python traceback on stderr for the report
     stream = protocol_stream()
+    parent_gone = threading.Event()
     with stop_on_signals(label="cdadt check worker") as stop:
         if not args.list and stat.S_ISFIFO(os.fstat(0).st_mode):
-            threading.Thread(target=_stop_when_parent_goes, args=(stop,), daemon=True).start()
+            threading.Thread(target=_stop_when_parent_goes, args=(stop, parent_gone), daemon=True).start()
         try:
             if args.list:
                 return _list(stream, args.entry_point)
             return _run(stream, args.model, args.entry_point, args.only, args.option, args.case)
         except (KeyboardInterrupt, Terminated) as exc:
             return exit_status(getattr(exc, "signum", signal.SIGINT))
+        finally:
+            if args.scratch and parent_gone.is_set():
+                # cdadt check made it and would remove it once this process ended; it went first.
+                shutil.rmtree(args.scratch, ignore_errors=True)
 
 
-def _stop_when_parent_goes(stop: StopState) -> None:
+def _stop_when_parent_goes(stop: StopState, parent_gone: threading.Event) -> None:
     """Block on standard input, a pipe the parent never writes to; at its end, stop this process."""
     while os.read(0, 4096):
         pass
+    parent_gone.set()
     stop.request_stop(signal.SIGTERM)
 
 

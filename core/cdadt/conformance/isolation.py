@@ -295,7 +295,7 @@ def _run_one(
         try:
             # stdin: a pipe never written to; the worker stops itself when it closes (this process gone).
             process = workers.start(
-                _command(target, checks),
+                [*_command(target, checks), "--scratch", scratch],
                 stdout=subprocess.PIPE,
                 stderr=stderr,
                 text=True,
