@@ -143,6 +143,9 @@ def test_killed_sweep_keeps_finished_points_and_resume_completes_it_identically(
     # --jobs 2 starts mpiexec itself; the whole run (launcher and ranks) is killed once a point is in.
     log = tmp_path / "killed.log"
     (tmp_path / "sweep.toml").write_text(CASE)
+    # What a killed launcher cannot remove (its ranks' private directory) stays in the test's own.
+    temporary = tmp_path / "temporary"
+    temporary.mkdir()
     with open(log, "w") as stderr:
         run = subprocess.Popen(
             [sys.executable, "-m", "cdadt", "sweep", *DESIGN, "--record", "k.db", "--jobs", "2"],
@@ -150,6 +153,7 @@ def test_killed_sweep_keeps_finished_points_and_resume_completes_it_identically(
             stdout=subprocess.DEVNULL,
             stderr=stderr,
             start_new_session=True,
+            env={**os.environ, "TMPDIR": str(temporary)},
         )
         deadline = time.monotonic() + 300
         while "] point " not in log.read_text() and run.poll() is None and time.monotonic() < deadline:
