@@ -198,6 +198,7 @@ def test_a_trimmed_polar_mission_converges_and_differs_from_the_untrimmed_one():
 
     table = read_case_table()
     table["model"] = {"name": "parabolic_polar", "cm0": -0.02, "x_ac": 0.34}
+    table["mission"]["num_nodes"] = 3  # a comparison, not a published number
     untrimmed = run_study(parse_case(table, "untrimmed.toml"))
     table["trim"] = {"cg": 0.30}
     trimmed = run_study(parse_case(table, "trimmed.toml"))
