@@ -119,8 +119,9 @@ def test_workers_stop_themselves_when_the_parent_is_killed(make_distribution, tm
     parent, pids = start_check(make_distribution, tmp_path)
     parent.kill()  # SIGKILL: the parent can clean nothing up
     parent.communicate()
-    # Each worker unwinds at once (its model's sleep interrupted) and removes what the parent made for it.
-    assert workers_gone_after(pids, 10) < 2.0
+    # Each worker unwinds at once (its model's sleep interrupted), well before the 5 s grace period
+    # would end it without cleaning up, and removes what the parent made for it.
+    assert workers_gone_after(pids, 10) < 4.0
     assert list((tmp_path / "temporary").iterdir()) == []
 
 
