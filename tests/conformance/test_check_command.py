@@ -158,9 +158,11 @@ def test_warnings_fail_only_with_strict_and_the_summary_is_a_table(make_distribu
     assert relaxed.stdout.rstrip().endswith(
         f"a plugin's README may state: passes cdadt check (cdadt {__version__}, models API 1.1)"
     )
-    strict = cdadt("sweep_claimed", "--strict", "--json", path=path)
+    # the same warning, now failing: the one check that gives it is enough
+    strict = cdadt("sweep_claimed", "--strict", "--only", "sparsity", "--json", path=path)
     assert strict.returncode == 1
-    assert json.loads(strict.stdout)["models"][0]["passed"] is False
+    (first, _) = json.loads(strict.stdout)["models"]
+    assert first["passed"] is False and [c["status"] for c in first["checks"]] == ["warning"]
 
 
 def test_an_unknown_model_is_a_failed_model():
