@@ -13,7 +13,7 @@ import pytest
 
 from cdadt.adapter.solve.study import Study
 from cdadt.cases import load, optimize_case_path
-from cdadt.conformance.isolation import discover
+from cdadt.conformance.targets import discover
 from cdadt.plugins import get_model
 
 CASES = Path(optimize_case_path()).parent

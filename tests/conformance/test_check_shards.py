@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-from cdadt.conformance.isolation import Target, plan, run_isolated
+from cdadt.conformance.isolation import plan, run_isolated
 from cdadt.conformance.suite import check_ids, shards
+from cdadt.conformance.targets import Target
 
 
 def test_the_shards_partition_the_suite_in_suite_order():

@@ -167,8 +167,9 @@ def run(args: argparse.Namespace) -> int:
     """Check the models and print the summary (or JSON); exit 1 unless every model passes."""
     from cdadt.cli._check_report import coverage_tables
     from cdadt.cli._table import format_table
-    from cdadt.conformance.isolation import discover, run_isolated
+    from cdadt.conformance.isolation import run_isolated
     from cdadt.conformance.suite import all_checks, check_description, check_id, check_ids
+    from cdadt.conformance.targets import discover
 
     if args.list:
         return _list(args.output, [(check_id(check), check_description(check)) for check in all_checks()])
@@ -280,7 +281,7 @@ def _model_names(names: list[str]) -> tuple[list[str], list[Any]]:
     ``cdadt run --model`` refuses is refused here with the same words, as that model's failure.
     """
     from cdadt.cases import CaseError, model_choice
-    from cdadt.conformance.isolation import Target
+    from cdadt.conformance.targets import Target
 
     kept, refused = [], []
     for name in dict.fromkeys(names):

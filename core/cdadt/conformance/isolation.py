@@ -18,9 +18,7 @@ import json
 import math
 import os
 import queue
-import signal
 import subprocess
-import sys
 import tempfile
 import threading
 import time
@@ -28,14 +26,13 @@ from collections import Counter
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
-from importlib import metadata
 from typing import Any
 
 from cdadt.conformance.outcomes import CheckResult, ConformanceReport
+from cdadt.conformance.targets import WORKER, Target, ended_how, stderr_tail
 
-__all__ = ["ModelRun", "Target", "discover", "plan", "run_isolated"]
+__all__ = ["ModelRun", "plan", "run_isolated"]
 
-_WORKER = (sys.executable, "-m", "cdadt.conformance._worker")
 _UNIT_FINISHED = "unit finished"  # one worker process of a target ended; the target's "finished" follows the last
 
 Event = tuple[str, str, Any]
@@ -43,18 +40,6 @@ Event = tuple[str, str, Any]
 ``("finished", model, ModelRun)``, ``("progress", model, line)``.
 
 ``model`` names the configuration once the worker has said it: ``vortex_lattice [spanwise_panels=10]``."""
-
-
-@dataclass(frozen=True)
-class Target:
-    """A model to check: where it comes from, and why it cannot be checked if it cannot."""
-
-    model: str
-    distribution: str
-    entry_point: str | None = None
-    load_error: str | None = None
-    options: tuple[str, ...] = ()
-    case: str | None = None
 
 
 @dataclass
@@ -151,116 +136,8 @@ def _load_failure(target: Target) -> ModelRun:
     return ModelRun(target.model, target.distribution, [CheckResult("load", "error", target.load_error or "", 0.0)])
 
 
-def _list(entry_point: str | None = None, timeout: float = 300.0) -> tuple[list[dict[str, Any]] | None, str]:
-    """Ask a worker for the installed models; return ``(records, "")`` or ``(None, why it failed)``."""
-    command = [*_WORKER, "--list"] + ([] if entry_point is None else ["--entry-point", entry_point])
-    try:
-        completed = subprocess.run(
-            command, capture_output=True, text=True, timeout=timeout, check=False, stdin=subprocess.DEVNULL
-        )
-    except subprocess.TimeoutExpired:
-        return None, f"listing the models did not finish in {timeout:g} s"
-    for line in completed.stdout.splitlines():
-        try:
-            message = json.loads(line)
-        except json.JSONDecodeError:
-            continue
-        if isinstance(message, dict) and message.get("event") == "models":
-            return message["models"], ""
-    return None, f"listing the models {_ended(completed.returncode)}{_tail(completed.stderr)}"
-
-
-def discover(names: Sequence[str] = (), variants: bool = True) -> list[Target]:
-    """Return what to check: ``names``, or every installed model; broken plugins included as failures.
-
-    With ``variants``, each model is followed by one target per configuration of its
-    ``CHECK_OPTIONS`` (a worker of its own each, so they can run at once with ``jobs``).
-
-    A name of models joined by ``+`` is a composite, resolved (and its parts' problems
-    reported) by the worker. With ``names``, a plugin that failed to load (and so has no model
-    name) is included only when some name is not found, since it may be the plugin meant to
-    provide it.
-
-    The plugins are loaded in a worker too, so one whose import crashes its process is reported
-    rather than ending ``cdadt check``; if that happens, each entry point is listed on its own
-    to find which.
-    """
-    records, why = _list()
-    if records is None:
-        records = []
-        for entry_point in {ep.value: ep for ep in metadata.entry_points(group="cdadt")}.values():
-            found, problem = _list(entry_point.value)
-            if found is None:
-                dist = getattr(entry_point, "dist", None)
-                records.append(
-                    {
-                        "model_name": None,
-                        "distribution": dist.metadata["Name"] if dist is not None else "<unknown>",
-                        "status": "broken",
-                        "error": problem or why,
-                        "entry_point": f"{entry_point.name} = {entry_point.value}",
-                        "entry_point_value": entry_point.value,
-                    }
-                )
-            else:
-                records.extend(found)
-    targets = []
-    for record in records:
-        label = record["model_name"] or f"({record['entry_point']})"
-        if names and record["model_name"] not in names:
-            continue
-        error = None if record["status"] == "ok" else record["error"]
-        targets.append(Target(label, record["distribution"], record["entry_point_value"], error))
-        for variant in record.get("check_options", []) if variants and error is None else []:
-            options = tuple(f"{name}={json.dumps(value)}" for name, value in variant.items())
-            targets.append(Target(label, record["distribution"], record["entry_point_value"], None, options))
-    installed = sorted({r["model_name"] for r in records if r["model_name"] and r["status"] == "ok"})
-    missing = [name for name in names if not any(r["model_name"] == name for r in records)]
-    # A composite (a+b) is resolved by the worker, through the same get_model as every caller.
-    for name in [name for name in missing if "+" in name]:
-        by_name = {r["model_name"]: r["distribution"] for r in records if r["model_name"]}
-        distributions = dict.fromkeys(by_name.get(part, "?") for part in name.split("+"))
-        targets.append(Target(name, "+".join(distributions)))
-    missing = [name for name in missing if "+" not in name]
-    unnamed = [r for r in records if r["model_name"] is None]
-    for name in missing:
-        from cdadt.plugins import unknown_model_message  # words only: discovery itself runs in a worker
-
-        hint = f"; {len(unnamed)} plugin(s) failed to load, reported below" if unnamed else ""
-        targets.append(Target(name, "", None, unknown_model_message(name, installed) + hint))
-    if missing:
-        # A plugin that failed to load may be the one meant to provide a missing name.
-        for record in unnamed:
-            label = f"({record['entry_point']})"
-            targets.append(Target(label, record["distribution"], record["entry_point_value"], record["error"]))
-    return targets
-
-
-def _ended(returncode: int) -> str:
-    if returncode < 0:
-        try:
-            name = signal.Signals(-returncode).name
-        except ValueError:
-            name = f"signal {-returncode}"
-        return f"was killed by {name} (signal {-returncode})"
-    return f"exited with code {returncode} before finishing"
-
-
-def _tail(stderr: str, lines: int = 3) -> str:
-    """Return where a crashed worker was (faulthandler's innermost frames) or its last output lines."""
-    text = stderr.splitlines()
-    for index, line in enumerate(text):
-        if "most recent call first" in line:
-            following = text[index + 1 : index + 1 + lines]
-            frames = [frame.strip() for frame in following if frame.strip().startswith("File")]
-            if frames:
-                return "; innermost frames: " + " <- ".join(frames)
-    kept = [line.strip() for line in text if line.strip()][-lines:]
-    return ("; last output: " + " | ".join(kept)) if kept else ""
-
-
 def _command(target: Target, checks: Sequence[str] | None) -> list[str]:
-    command = [*_WORKER, target.model] + ([] if target.entry_point is None else ["--entry-point", target.entry_point])
+    command = [*WORKER, target.model] + ([] if target.entry_point is None else ["--entry-point", target.entry_point])
     if checks is not None:
         command += ["--only", *checks]
     for option in target.options:
@@ -348,9 +225,10 @@ def _run_one(
         if timed_out.is_set():
             why = f"did not finish within {timeout:g} s and was stopped"
         else:
-            why = _ended(returncode)
+            why = ended_how(returncode)
         during = f" during check {current!r}" if current else ""
-        result = CheckResult(current or "process", "error", f"the worker process {why}{during}{_tail(output)}", 0.0)
+        message = f"the worker process {why}{during}{stderr_tail(output)}"
+        result = CheckResult(current or "process", "error", message, 0.0)
         run.results.append(result)
         events.put(("result", run.label, result))
     run.seconds = time.perf_counter() - start
@@ -409,7 +287,7 @@ def run_isolated(
     Parameters
     ----------
     targets : sequence of Target
-        From :func:`discover`.
+        From :func:`~cdadt.conformance.targets.discover`.
     jobs : int
         How many worker processes run at once.
     on_event : callable, optional
