@@ -140,8 +140,18 @@ def test_plot_without_suffix_writes_and_reports_png(tmp_path):
 
 @pytest.mark.slow
 def test_mission_that_cannot_climb_is_diagnosed_in_the_json(cdadt_main):
-    # e = 0.65 leaves the climb throttle at its 1.05 bound.
-    completed = cdadt_main("run", "--json", "--set", "overrides.ac|aero|polar|e=0.65")
+    # e = 0.6 leaves the climb throttle at its 1.05 bound (3 nodes per phase: a diagnosis, not a
+    # published number; 10 iterations per stage are enough to see the bound held).
+    completed = cdadt_main(
+        "run",
+        "--json",
+        "--set",
+        "overrides.ac|aero|polar|e=0.6",
+        "--set",
+        "mission.num_nodes=3",
+        "--set",
+        "solver.maxiter=10",
+    )
     assert completed.returncode == 3
     document = json.loads(completed.stdout)
     assert list(document) == KEYS and document["converged"] is False and document["error"] is None

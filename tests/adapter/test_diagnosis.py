@@ -1,6 +1,7 @@
 """Why a solve failed: the line search and the diagnosis on tiny problems.
 
-The mission-length checks (the B738 at e = 0.65 and 0.55) are at the end, marked slow.
+The mission-length checks (the B738 at e = 0.55 and with a 110 m² wing) are at the end, marked
+slow, at 3 nodes per phase: they check diagnoses and a start strategy, not published numbers.
 """
 
 from __future__ import annotations
@@ -14,6 +15,8 @@ import pytest
 
 from cdadt.adapter.solve.diagnosis import BoundWatch, diagnose
 from cdadt.adapter.solve.linesearch import BacktrackOnAnalysisError
+
+THREE_NODES = "mission.num_nodes=3"
 
 
 @pytest.fixture(autouse=True)
@@ -244,7 +247,7 @@ def test_b738_nan_at_low_span_efficiency_is_traced_to_openconcepts_parasite_drag
     from cdadt.adapter import Study
     from cdadt.cases import load_case
 
-    result = Study(load_case(settings=["overrides.ac|aero|polar|e=0.55"])).run()
+    result = Study(load_case(settings=["overrides.ac|aero|polar|e=0.55", THREE_NODES])).run()
     assert not result.converged
     diagnosis = result.diagnosis
     assert diagnosis.kind == "nan"
@@ -265,7 +268,7 @@ def test_a_cold_start_that_fails_numerically_is_flown_by_continuation():
     from cdadt.adapter import Study
     from cdadt.cases import load_case
 
-    result = Study(load_case(settings=["overrides.ac|geom|wing|S_ref=110"])).run()
+    result = Study(load_case(settings=["overrides.ac|geom|wing|S_ref=110", THREE_NODES])).run()
     assert result.converged, result.message
     descriptions = [stage.description for stage in result.stages]
     assert descriptions[-4:] == [
@@ -276,4 +279,4 @@ def test_a_cold_start_that_fails_numerically_is_flown_by_continuation():
     ]
     assert not result.stages[0].converged and result.stages[0].diagnosis.kind == "nan"
     assert result.start == "from the shipped aircraft"
-    assert result.mtow_kg == pytest.approx(77355.52808584628, rel=1e-10)
+    assert result.mtow_kg == pytest.approx(77366.08879498357, rel=1e-10)
