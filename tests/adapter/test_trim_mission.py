@@ -18,22 +18,13 @@ CAMBERED = {"name": "parabolic_polar", "cm0": -0.02, "x_ac": 0.34}
 CAMBERED_LATTICE = {"name": "vortex_lattice", "section_cm0": -0.03}
 
 
-def _case(trim: dict | None, nodes: int = 3):
+def _case(trim: dict | None, model: dict = CAMBERED, nodes: int = 3):
     table = read_case_table()
-    table["model"] = dict(CAMBERED)
+    table["model"] = dict(model)
     table["mission"]["num_nodes"] = nodes
     if trim is not None:
         table["trim"] = trim
     return parse_case(table, "trimmed.toml" if trim else "untrimmed.toml")
-
-
-def _lattice_case(model: dict, trim: dict | None):
-    table = read_case_table()
-    table["model"] = dict(model)
-    table["mission"]["num_nodes"] = 3
-    if trim is not None:
-        table["trim"] = trim
-    return parse_case(table, "lattice.toml")
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +35,7 @@ def fly_lattice():
     def fly(model: dict, trim: dict | None = None):
         key = json.dumps([model, trim], sort_keys=True)
         if key not in flown:
-            study = Study(_lattice_case(model, trim))
+            study = Study(_case(trim, model))
             flown[key] = study, study.run()
         return flown[key]
 
